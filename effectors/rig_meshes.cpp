@@ -82,8 +82,39 @@ geometry::ShearBladeParams shear_blade_params(const RigMeshParams& p) {
 }
 
 std::vector<std::string> rig_mesh_names() {
-  return {"bend_indenter", "bend_supports", "shear_blade_pmors", "shear_support"};
+  return {"bend_indenter",        "bend_supports",      "shear_blade_pmors",
+          "shear_support",        "blades/straight_30deg", "blades/straight_blunt_r0.1mm",
+          "blades/inclined_30deg", "blades/vnotch_60deg",  "blades/serrated_1mm",
+          "blades/scissor_lower", "blades/scissor_upper", "blades/anvil"};
 }
+
+namespace {
+
+// The shared blade parameters of the cutter designs: sharp, facets along y at most kRigFacetLength.
+geometry::BladeProfileParams cutter_profile(const CutterBladeParams& c) {
+  geometry::BladeProfileParams g;
+  g.width = c.width;
+  g.height = c.height;
+  g.thickness = c.thickness;
+  g.wedge_angle = c.wedge_angle;
+  g.edge_radius = 0.0;
+  g.edge_segments = c.edge_segments;
+  g.width_segments = segments_along(c.width);
+  return g;
+}
+
+geometry::ScissorParams scissor_params(const CutterBladeParams& c) {
+  return {cutter_profile(c), c.scissor_gap, c.scissor_opening_angle, /*pivot_offset=*/0.0};
+}
+
+std::string degrees(double radians) {
+  std::ostringstream s;
+  s.imbue(std::locale::classic());
+  s << std::setprecision(12) << radians * 180.0 / std::numbers::pi;
+  return s.str();
+}
+
+}  // namespace
 
 std::vector<RigMesh> make_rig_meshes(const RigMeshParams& p, const std::vector<std::string>& only) {
   const std::vector<std::string> names = rig_mesh_names();
@@ -134,6 +165,60 @@ std::vector<RigMesh> make_rig_meshes(const RigMeshParams& p, const std::vector<s
             " mm slot along y under the blade",
         make_slotted_support(p.shear_support));
   }
+  const CutterBladeParams& c = p.blades;
+  const geometry::BladeProfileParams profile = cutter_profile(c);
+  const std::string plate = mm(c.width) + " mm edge, " + mm(c.thickness) + " mm thick, " + mm(c.height) +
+                            " mm high, " + degrees(c.wedge_angle) + " deg wedge";
+  if (wanted("blades/straight_30deg")) {
+    add("blades/straight_30deg", "straight push blade, sharp: " + plate, geometry::make_straight_blade(profile));
+  }
+  if (wanted("blades/straight_blunt_r0.1mm")) {
+    geometry::BladeProfileParams blunt = profile;
+    blunt.edge_radius = c.blunt_edge_radius;
+    add("blades/straight_blunt_r0.1mm",
+        "straight push blade, blunt: " + plate + ", edge radius " + mm(c.blunt_edge_radius) + " mm (" +
+            std::to_string(c.edge_segments) + " facets)",
+        geometry::make_straight_blade(blunt));
+  }
+  if (wanted("blades/inclined_30deg")) {
+    const geometry::InclinedBladeParams g{profile, c.sliding_angle};
+    add("blades/inclined_30deg",
+        "inclined blade for a sliding cut: edge rising " + degrees(c.sliding_angle) +
+            " deg along +y from z = 0 at y = " + mm(-0.5 * c.width) + " mm; " + plate,
+        geometry::make_inclined_blade(g));
+  }
+  if (wanted("blades/vnotch_60deg")) {
+    const geometry::VNotchBladeParams g{profile, c.notch_angle};
+    add("blades/vnotch_60deg",
+        "V-notch blade: " + degrees(c.notch_angle) + " deg notch, apex at the origin; " + plate,
+        geometry::make_vnotch_blade(g));
+  }
+  if (wanted("blades/serrated_1mm")) {
+    const geometry::SerratedBladeParams g{profile, c.serration_pitch, c.serration_depth};
+    add("blades/serrated_1mm",
+        "serrated blade: triangular teeth " + mm(c.serration_pitch) + " mm pitch, " + mm(c.serration_depth) +
+            " mm deep, tips at z = 0 on y = k pitch; " + plate,
+        geometry::make_serrated_blade(g));
+  }
+  const geometry::ScissorParams scissor = scissor_params(c);
+  const Eigen::Vector3d pivot = geometry::scissor_pivot(scissor);
+  const std::string pair = "bypass pair, " + mm(c.scissor_gap) + " mm gap, open " + degrees(c.scissor_opening_angle) +
+                           " deg about the pivot (0, " + mm(pivot.y()) + ", 0) mm, axis x; single bevel, " + plate;
+  if (wanted("blades/scissor_lower")) {
+    add("blades/scissor_lower", "scissor lower blade (x < 0, edge up, closes about +x): " + pair,
+        geometry::make_scissor_blade(scissor, geometry::ScissorSide::kLower));
+  }
+  if (wanted("blades/scissor_upper")) {
+    add("blades/scissor_upper", "scissor upper blade (x > 0, edge down, closes about -x): " + pair,
+        geometry::make_scissor_blade(scissor, geometry::ScissorSide::kUpper));
+  }
+  if (wanted("blades/anvil")) {
+    const geometry::BladeAnvilParams g{profile, c.anvil};
+    add("blades/anvil",
+        "anvil for straight_30deg: block " + mm(c.anvil.length) + " x " + mm(c.anvil.width) + " x " +
+            mm(c.anvil.thickness) + " mm, top face at z = " + mm(c.anvil.top_z) + " mm",
+        geometry::make_blade_and_anvil(g).anvil);
+  }
   return out;
 }
 
@@ -142,6 +227,8 @@ std::vector<std::filesystem::path> write_rig_meshes(const std::vector<RigMesh>& 
   std::vector<std::filesystem::path> written;
   for (const RigMesh& m : meshes) {
     const std::filesystem::path path = directory / (m.name + ".stl");
+    std::error_code ec;
+    std::filesystem::create_directories(path.parent_path(), ec);  // a failure shows when the file is written
     if (format == StlFormat::kAscii) {
       geometry::write_stl_ascii(m.mesh, path, m.name);
     } else {

@@ -1,6 +1,9 @@
 // The test-rig meshes of the source paper's two texture-analyser tests, generated from their parameters:
 //   three-point bending (P/3PB): a round-nosed indenter and its two cylindrical supports;
-//   shear (P/MORS): a razor shear blade and the slotted plate the stalk rests on.
+//   shear (P/MORS): a razor shear blade and the slotted plate the stalk rests on;
+// and the bundled cutter designs (geometry/blade_generators.h), named "blades/NAME" and written to
+// meshes/blades/NAME.stl: straight, blunt, inclined, V-notch and serrated blades, a bypass scissor pair and an
+// anvil for the straight blade.
 // `stalklab mesh` (apps/cmd_mesh.cpp) writes them; meshes/ holds the committed STL files and a README with
 // the command and parameters that made them.
 //
@@ -19,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "geometry/blade_generators.h"
 #include "geometry/mesh_generators.h"
 #include "geometry/triangle_mesh.h"
 
@@ -38,6 +42,28 @@ geometry::TriangleMesh make_slotted_support(const SlottedSupportParams& params);
 // Facet length [m] along y that the rig meshes keep below by subdividing their width (long thin triangles give
 // the BVH loose boxes).
 inline constexpr double kRigFacetLength = 1e-3;
+
+// The bundled cutter designs (meshes/blades/), sized for the paper's 3.68 mm kiwifruit stalk: a 10 mm edge
+// (the stalk with margin), 0.5 mm thick, 30 deg wedge; the file names describe these defaults. Illustrative
+// designs, not measured tools.
+struct CutterBladeParams {
+  double width = 10e-3;                                            // [m] > 0, edge length along y
+  double height = 15e-3;                                           // [m] top face above the edge's lowest point
+  double thickness = 0.5e-3;                                       // [m] > 0, along x
+  double wedge_angle = 30.0 * std::numbers::pi / 180.0;            // [rad] included bevel angle (the scissors':
+                                                                   //     single bevel, inner face to bevel)
+  double blunt_edge_radius = 0.1e-3;                               // [m] straight_blunt_r0.1mm's edge radius
+  int edge_segments = 8;                                           // [-] >= 1, facets across the rounded edge
+  double sliding_angle = 30.0 * std::numbers::pi / 180.0;          // [rad] inclined_30deg, in [0, 75 deg]
+  double notch_angle = 60.0 * std::numbers::pi / 180.0;            // [rad] vnotch_60deg, in (0, pi)
+  double serration_pitch = 1e-3;                                   // [m] serrated_1mm, tip to tip
+  double serration_depth = 0.5e-3;                                 // [m] serrated_1mm, gullet above the tips
+  double scissor_gap = 0.05e-3;                                    // [m] >= 0, between the scissor inner faces
+  double scissor_opening_angle = 60.0 * std::numbers::pi / 180.0;  // [rad] the pair as written (open); pivot at
+                                                                   //     the edges' end (0, -width/2, 0)
+  geometry::AnvilParams anvil{20e-3, 16e-3, 5e-3, -4e-3};          // under straight_30deg: top 4 mm below the
+                                                                   //     edge (the 3.68 mm stalk fits)
+};
 
 // Everything `stalklab mesh` takes. The defaults are the committed meshes' parameters (meshes/README.md).
 // Segment counts along y follow from the widths and kRigFacetLength.
@@ -63,6 +89,8 @@ struct RigMeshParams {
   int edge_segments = 8;              // [-] >= 1, facets across the edge arc
   // Shear support.
   SlottedSupportParams shear_support;
+  // The bundled cutter blades (no command-line options: the defaults are the committed files).
+  CutterBladeParams blades;
 };
 
 // The generator parameters one rig mesh is made from.
@@ -71,13 +99,17 @@ geometry::BendingSupportsParams bending_supports_params(const RigMeshParams& p);
 geometry::ShearBladeParams shear_blade_params(const RigMeshParams& p);
 
 struct RigMesh {
-  std::string name;           // "bend_indenter", "bend_supports", "shear_blade_pmors", "shear_support"
+  std::string name;           // "bend_indenter", ..., "blades/straight_30deg", ... (rig_mesh_names())
   std::string description;    // one line: what it is and its main dimensions
   geometry::TriangleMesh mesh;  // [m], rig axes (above)
   geometry::MeshReport report;  // validation counts (closed, wound, no degenerate triangles)
 };
 
-// The rig mesh names, in the order make_rig_meshes returns them.
+// The rig mesh names, in the order make_rig_meshes returns them: "bend_indenter", "bend_supports",
+// "shear_blade_pmors", "shear_support", then the cutter blades "blades/straight_30deg",
+// "blades/straight_blunt_r0.1mm", "blades/inclined_30deg", "blades/vnotch_60deg", "blades/serrated_1mm",
+// "blades/scissor_lower", "blades/scissor_upper", "blades/anvil". A name is the file's path under the output
+// folder, less ".stl".
 std::vector<std::string> rig_mesh_names();
 
 // Generates and validates the meshes named in `only` (all when empty). Throws geometry::MeshError naming the
@@ -86,7 +118,8 @@ std::vector<RigMesh> make_rig_meshes(const RigMeshParams& params, const std::vec
 
 enum class StlFormat { kBinary, kAscii };
 
-// Writes each mesh to `directory`/NAME.stl (the folder must exist). Returns the paths written.
+// Writes each mesh to `directory`/NAME.stl (the folder must exist; subfolders a NAME has, e.g. blades/, are
+// created). Returns the paths written.
 // Throws geometry::MeshError naming the path when a file cannot be written.
 std::vector<std::filesystem::path> write_rig_meshes(const std::vector<RigMesh>& meshes,
                                                     const std::filesystem::path& directory,

@@ -57,7 +57,9 @@ ToolMaterial tool_material_preset(const std::string& name) {
 
 std::string mesh_generator_name(const MeshGenerator& generator) {
   static const char* const kNames[] = {"shear_blade",     "bending_indenter", "bending_supports", "support_plate",
-                                       "slotted_support", "cylinder",         "box"};
+                                       "slotted_support", "cylinder",         "box",              "straight_blade",
+                                       "inclined_blade",  "vnotch_blade",     "serrated_blade",   "scissor_blade",
+                                       "anvil"};
   static_assert(std::size(kNames) == std::variant_size_v<MeshGenerator>);
   return kNames[generator.index()];
 }
@@ -78,8 +80,21 @@ geometry::TriangleMesh generate_mesh(const MeshGenerator& generator) {
           return make_slotted_support(p);
         } else if constexpr (std::is_same_v<T, geometry::CylinderParams>) {
           return geometry::make_cylinder(p);
-        } else {
+        } else if constexpr (std::is_same_v<T, BoxParams>) {
           return geometry::make_box(p.min_corner, p.max_corner);
+        } else if constexpr (std::is_same_v<T, geometry::BladeProfileParams>) {
+          return geometry::make_straight_blade(p);
+        } else if constexpr (std::is_same_v<T, geometry::InclinedBladeParams>) {
+          return geometry::make_inclined_blade(p);
+        } else if constexpr (std::is_same_v<T, geometry::VNotchBladeParams>) {
+          return geometry::make_vnotch_blade(p);
+        } else if constexpr (std::is_same_v<T, geometry::SerratedBladeParams>) {
+          return geometry::make_serrated_blade(p);
+        } else if constexpr (std::is_same_v<T, ScissorBladeParams>) {
+          return geometry::make_scissor_blade(p, p.side);
+        } else {
+          static_assert(std::is_same_v<T, geometry::AnvilParams>);
+          return geometry::make_anvil(p);
         }
       },
       generator);

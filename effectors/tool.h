@@ -27,6 +27,7 @@
 #include "dem/mesh_body.h"
 #include "effectors/kinematics.h"
 #include "effectors/rig_meshes.h"
+#include "geometry/blade_generators.h"
 #include "geometry/mesh_generators.h"
 #include "geometry/mesh_loader.h"
 #include "geometry/triangle_bvh.h"
@@ -68,13 +69,24 @@ struct BoxParams {
   Eigen::Vector3d max_corner = Eigen::Vector3d(5e-3, 5e-3, 10e-3);  // [m] (3) > min_corner on every axis
 };
 
-// A mesh made by a generator of geometry/mesh_generators.h or effectors/rig_meshes.h, from its parameters.
+// One blade of a bypass scissor pair (geometry::make_scissor_blade), open, in the pair's frame (pivot at
+// geometry::scissor_pivot).
+struct ScissorBladeParams : geometry::ScissorParams {
+  geometry::ScissorSide side = geometry::ScissorSide::kLower;  // TOML `which = "lower" | "upper"` (required there)
+};
+
+// A mesh made by a generator of geometry/mesh_generators.h, geometry/blade_generators.h or
+// effectors/rig_meshes.h, from its parameters.
 using MeshGenerator = std::variant<geometry::ShearBladeParams, geometry::BendingIndenterParams,
                                    geometry::BendingSupportsParams, geometry::SupportPlateParams,
-                                   SlottedSupportParams, geometry::CylinderParams, BoxParams>;
+                                   SlottedSupportParams, geometry::CylinderParams, BoxParams,
+                                   geometry::BladeProfileParams, geometry::InclinedBladeParams,
+                                   geometry::VNotchBladeParams, geometry::SerratedBladeParams, ScissorBladeParams,
+                                   geometry::AnvilParams>;
 
 // The TOML name of a generator: "shear_blade", "bending_indenter", "bending_supports", "support_plate",
-// "slotted_support", "cylinder", "box".
+// "slotted_support", "cylinder", "box", "straight_blade", "inclined_blade", "vnotch_blade", "serrated_blade",
+// "scissor_blade", "anvil".
 std::string mesh_generator_name(const MeshGenerator& generator);
 // Runs the generator. Throws geometry::MeshError naming the generator and parameter.
 geometry::TriangleMesh generate_mesh(const MeshGenerator& generator);

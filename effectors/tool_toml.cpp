@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <initializer_list>
 #include <locale>
 #include <numbers>
 #include <optional>
@@ -310,7 +311,8 @@ geometry::RigidTransform parse_frame(const Reader& r) {
 
 template <class P>
 struct ParamSpec {
-  enum Kind { kPositiveLength, kNonNegativeLength, kPositiveAngle, kCount, kPoint, kDirection };
+  enum Kind { kPositiveLength, kNonNegativeLength, kLength, kPositiveAngle, kNonNegativeAngle, kCount, kPoint,
+              kDirection };
   const char* name;
   Kind kind;
   double P::*number = nullptr;
@@ -319,15 +321,19 @@ struct ParamSpec {
   int min_count = 1;
 };
 
+// Reads a generator's parameters over its defaults; `extra` declares keys the caller reads itself.
 template <class P>
-MeshGenerator read_generator(Reader& r, const std::vector<ParamSpec<P>>& specs) {
+P read_params(Reader& r, const std::vector<ParamSpec<P>>& specs, const std::vector<KeyDecl>& extra = {}) {
   std::vector<KeyDecl> decls{{"generator"}};
+  decls.insert(decls.end(), extra.begin(), extra.end());
   for (const ParamSpec<P>& s : specs) {
     switch (s.kind) {
       case ParamSpec<P>::kPositiveLength:
       case ParamSpec<P>::kNonNegativeLength:
+      case ParamSpec<P>::kLength:
       case ParamSpec<P>::kPoint: decls.push_back({s.name, &kLength}); break;
-      case ParamSpec<P>::kPositiveAngle: decls.push_back({s.name, &kAngle}); break;
+      case ParamSpec<P>::kPositiveAngle:
+      case ParamSpec<P>::kNonNegativeAngle: decls.push_back({s.name, &kAngle}); break;
       case ParamSpec<P>::kCount:
       case ParamSpec<P>::kDirection: decls.push_back({s.name}); break;
     }
@@ -342,8 +348,14 @@ MeshGenerator read_generator(Reader& r, const std::vector<ParamSpec<P>>& specs) 
       case ParamSpec<P>::kNonNegativeLength:
         if (auto q = r.quantity(s.name, kLength)) p.*s.number = r.non_negative(*q);
         break;
+      case ParamSpec<P>::kLength:
+        if (auto q = r.quantity(s.name, kLength)) p.*s.number = r.finite(*q);
+        break;
       case ParamSpec<P>::kPositiveAngle:
         if (auto q = r.quantity(s.name, kAngle)) p.*s.number = r.positive(*q);
+        break;
+      case ParamSpec<P>::kNonNegativeAngle:
+        if (auto q = r.quantity(s.name, kAngle)) p.*s.number = r.non_negative(*q);
         break;
       case ParamSpec<P>::kCount:
         if (auto n = r.integer(s.name, s.min_count)) p.*s.count = *n;
@@ -356,7 +368,33 @@ MeshGenerator read_generator(Reader& r, const std::vector<ParamSpec<P>>& specs) 
         break;
     }
   }
-  return MeshGenerator{p};
+  return p;
+}
+
+template <class P>
+MeshGenerator read_generator(Reader& r, const std::vector<ParamSpec<P>>& specs) {
+  return MeshGenerator{read_params(r, specs)};
+}
+
+// The keys every cutter blade shares (geometry::BladeProfileParams), for a parameter struct derived from it.
+template <class P>
+std::vector<ParamSpec<P>> blade_profile_specs() {
+  using S = ParamSpec<P>;
+  return {{"width", S::kPositiveLength, &P::width},
+          {"height", S::kPositiveLength, &P::height},
+          {"thickness", S::kPositiveLength, &P::thickness},
+          {"wedge_angle", S::kPositiveAngle, &P::wedge_angle},
+          {"edge_radius", S::kNonNegativeLength, &P::edge_radius},
+          {"edge_segments", S::kCount, nullptr, &P::edge_segments},
+          {"width_segments", S::kCount, nullptr, &P::width_segments}};
+}
+
+// blade_profile_specs plus `more`.
+template <class P>
+std::vector<ParamSpec<P>> blade_specs(std::initializer_list<ParamSpec<P>> more) {
+  std::vector<ParamSpec<P>> specs = blade_profile_specs<P>();
+  specs.insert(specs.end(), more.begin(), more.end());
+  return specs;
 }
 
 MeshGenerator parse_generator(Reader& r, const std::string& name) {
@@ -417,14 +455,57 @@ MeshGenerator parse_generator(Reader& r, const std::string& name) {
             {"segments", Cyl::kCount, nullptr, &CylinderParams::segments, nullptr, 3},
             {"length_segments", Cyl::kCount, nullptr, &CylinderParams::length_segments}});
   }
-  return read_generator<BoxParams>(r, {{"min", Box::kPoint, nullptr, nullptr, &BoxParams::min_corner},
-                                       {"max", Box::kPoint, nullptr, nullptr, &BoxParams::max_corner}});
+  if (name == "box") {
+    return read_generator<BoxParams>(r, {{"min", Box::kPoint, nullptr, nullptr, &BoxParams::min_corner},
+                                         {"max", Box::kPoint, nullptr, nullptr, &BoxParams::max_corner}});
+  }
+  if (name == "straight_blade") return read_generator(r, blade_profile_specs<BladeProfileParams>());
+  if (name == "inclined_blade") {
+    using S = ParamSpec<InclinedBladeParams>;
+    return read_generator(r, blade_specs<InclinedBladeParams>(
+                                 {{"sliding_angle", S::kNonNegativeAngle, &InclinedBladeParams::sliding_angle}}));
+  }
+  if (name == "vnotch_blade") {
+    using S = ParamSpec<VNotchBladeParams>;
+    return read_generator(
+        r, blade_specs<VNotchBladeParams>({{"notch_angle", S::kPositiveAngle, &VNotchBladeParams::notch_angle}}));
+  }
+  if (name == "serrated_blade") {
+    using S = ParamSpec<SerratedBladeParams>;
+    return read_generator(
+        r, blade_specs<SerratedBladeParams>(
+               {{"serration_pitch", S::kPositiveLength, &SerratedBladeParams::serration_pitch},
+                {"serration_depth", S::kPositiveLength, &SerratedBladeParams::serration_depth}}));
+  }
+  if (name == "scissor_blade") {
+    using S = ParamSpec<ScissorBladeParams>;
+    ScissorBladeParams p = read_params(
+        r,
+        blade_specs<ScissorBladeParams>({{"gap", S::kNonNegativeLength, &ScissorBladeParams::gap},
+                                         {"opening_angle", S::kNonNegativeAngle, &ScissorBladeParams::opening_angle},
+                                         {"pivot_offset", S::kNonNegativeLength, &ScissorBladeParams::pivot_offset}}),
+        {{"which"}});
+    const std::optional<std::string> which = r.string("which", {"lower", "upper"});
+    if (!which) {
+      r.fail("which", "missing required key (valid: lower, upper: the blade at x < 0 with its edge up, or at x > 0 "
+                      "with its edge down)");
+    }
+    p.side = *which == "upper" ? ScissorSide::kUpper : ScissorSide::kLower;
+    return MeshGenerator{p};
+  }
+  using Anvil = ParamSpec<AnvilParams>;
+  return read_generator<AnvilParams>(r, {{"length", Anvil::kPositiveLength, &AnvilParams::length},
+                                         {"width", Anvil::kPositiveLength, &AnvilParams::width},
+                                         {"thickness", Anvil::kPositiveLength, &AnvilParams::thickness},
+                                         {"top_z", Anvil::kLength, &AnvilParams::top_z}});
 }
 
 const std::vector<std::string>& generator_names() {
-  static const std::vector<std::string> kNames{"shear_blade",     "bending_indenter", "bending_supports",
-                                               "support_plate",   "slotted_support",  "cylinder",
-                                               "box"};
+  static const std::vector<std::string> kNames{"shear_blade",    "bending_indenter", "bending_supports",
+                                               "support_plate",  "slotted_support",  "cylinder",
+                                               "box",            "straight_blade",   "inclined_blade",
+                                               "vnotch_blade",   "serrated_blade",   "scissor_blade",
+                                               "anvil"};
   return kNames;
 }
 

@@ -18,11 +18,22 @@
 //   units = "m"                         #   m | cm | mm | um | in: the file's length unit
 //   scale = 1.0                         #   extra factor (> 0) on top of `units`
 //   axes = ["+x", "+y", "+z"]           #   the file axes that become StalkLab x, y and z (each once, signed)
-//   # ... or a generator and its parameters (geometry/mesh_generators.h; lengths with _mm):
+//   # ... or a generator and its parameters (geometry/mesh_generators.h, geometry/blade_generators.h; lengths
+//   # with _mm, angles with _deg; each generator's defaults where a key is left out):
 //   generator = "shear_blade"           #   shear_blade | bending_indenter | bending_supports | support_plate |
-//                                       #   slotted_support | cylinder | box
+//                                       #   slotted_support | cylinder | box | straight_blade | inclined_blade |
+//                                       #   vnotch_blade | serrated_blade | scissor_blade | anvil
 //   width_mm = 20                       #   e.g. shear_blade: width height thickness wedge_angle edge_radius
 //                                       #   edge_segments width_segments
+//   # the cutter blades take shear_blade's keys (height = the top face's z) and:
+//   #   straight_blade  (nothing more)
+//   #   inclined_blade  sliding_angle_deg (0 to 75; the edge rises along +y from z = 0 at y = -width/2)
+//   #   vnotch_blade    notch_angle_deg (0 to 180, exclusive; the apex at y = 0, z = 0)
+//   #   serrated_blade  serration_pitch_mm (tip to tip, <= width), serration_depth_mm (tips at z = 0, y = k pitch)
+//   #   scissor_blade   which = "lower" | "upper" (required), gap_mm, opening_angle_deg, pivot_offset_mm: one
+//   #                   open blade of a bypass pair; pivot at (0, -width/2 - pivot_offset, 0), axis x; the upper
+//   #                   closes turning opening_angle/2 about -x, the lower about +x (single bevel: wedge <= 90)
+//   #   anvil           length_mm (x), width_mm (y), thickness_mm (z), top_z_mm (the top face's z; any sign)
 //
 //   material = "steel"                  # a preset (steel | aluminium | rubber | pla), or a table:
 //   [material]

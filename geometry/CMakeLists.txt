@@ -1,5 +1,5 @@
 # stalklab::geometry — triangle meshes (assimp load), BVH (Bullet, double), sphere–triangle contact,
-# rigid transforms, parametric tool meshes. Bullet and assimp stay inside their adapter files
+# rigid transforms, parametric tool meshes and cutter blades. Bullet and assimp stay inside their adapter files
 # (triangle_bvh.cpp, mesh_loader.cpp); no public header includes them.
 if(NOT STALKLAB_WITH_BULLET OR NOT STALKLAB_WITH_ASSIMP)
   message(FATAL_ERROR "stalklab::geometry needs STALKLAB_WITH_BULLET=ON and STALKLAB_WITH_ASSIMP=ON "
@@ -11,7 +11,8 @@ add_library(stalklab_geometry
   mesh_loader.cpp
   triangle_bvh.cpp
   sphere_triangle.cpp
-  mesh_generators.cpp)
+  mesh_generators.cpp
+  blade_generators.cpp)
 add_library(stalklab::geometry ALIAS stalklab_geometry)
 
 target_link_libraries(stalklab_geometry

@@ -210,14 +210,12 @@ double blade_lowest_z(const ShearBladeParams& p) {
 
 double shear_blade_bevel_height(const ShearBladeParams& p) { return bevel_top_from_circle(p) - blade_lowest_z(p); }
 
-TriangleMesh make_shear_blade(const ShearBladeParams& p) {
+std::vector<Eigen::Vector2d> shear_blade_section(const ShearBladeParams& p) {
   constexpr const char* kName = "make_shear_blade";
-  require(p.width > 0.0, kName, "width", p.width, "> 0 [m]");
   require(p.thickness > 0.0, kName, "thickness", p.thickness, "> 0 [m]");
   require(p.wedge_angle > 0.0 && p.wedge_angle < std::numbers::pi, kName, "wedge_angle", p.wedge_angle,
           "in (0, pi) [rad]");
   require(p.edge_radius >= 0.0, kName, "edge_radius", p.edge_radius, ">= 0 [m]");
-  require(p.width_segments >= 1, kName, "width_segments", p.width_segments, ">= 1");
   const double half = 0.5 * p.wedge_angle;
   const double r = p.edge_radius;
   require(r * std::cos(half) < 0.5 * p.thickness, kName, "edge_radius", r,
@@ -239,7 +237,15 @@ TriangleMesh make_shear_blade(const ShearBladeParams& p) {
   profile.emplace_back(0.5 * p.thickness, bevel_top);
   profile.emplace_back(0.5 * p.thickness, top);
   drop_to_zero(profile, lowest);
-  return extrude_convex_profile(profile, -0.5 * p.width, 0.5 * p.width, p.width_segments, "generated:shear_blade");
+  return profile;
+}
+
+TriangleMesh make_shear_blade(const ShearBladeParams& p) {
+  constexpr const char* kName = "make_shear_blade";
+  require(p.width > 0.0, kName, "width", p.width, "> 0 [m]");
+  require(p.width_segments >= 1, kName, "width_segments", p.width_segments, ">= 1");
+  return extrude_convex_profile(shear_blade_section(p), -0.5 * p.width, 0.5 * p.width, p.width_segments,
+                                "generated:shear_blade");
 }
 
 TriangleMesh make_support_plate(const SupportPlateParams& p) {

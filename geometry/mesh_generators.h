@@ -21,6 +21,7 @@
 #pragma once
 
 #include <numbers>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -84,6 +85,13 @@ TriangleMesh make_shear_blade(const ShearBladeParams& params);
 
 // Height [m] above the edge at which the bevel faces meet the blade's flat sides.
 double shear_blade_bevel_height(const ShearBladeParams& params);
+
+// The section in the (x, z) plane that make_shear_blade extrudes along y [m]: strictly convex and
+// counter-clockwise (x right, z up), from the top-left corner (-thickness/2, height) down the left side, across
+// the edge (lowest point at z = 0), up the right side to the top-right corner (thickness/2, height). The blade
+// generators (geometry/blade_generators.h) lift it along sloped edges. Checks what make_shear_blade checks
+// except width and width_segments; messages name make_shear_blade.
+std::vector<Eigen::Vector2d> shear_blade_section(const ShearBladeParams& params);
 
 // Flat support plate for the shear test: a box with its top face at z = 0.
 struct SupportPlateParams {

@@ -68,7 +68,7 @@ double measured_wedge_angle(const geometry::TriangleMesh& mesh) {
 TEST(RigMeshes, AreCleanSolidsWithTheRequestedDimensions) {
   RigMeshParams p;  // the committed meshes' parameters
   const std::vector<RigMesh> meshes = make_rig_meshes(p);
-  ASSERT_EQ(meshes.size(), 4u);
+  ASSERT_EQ(meshes.size(), rig_mesh_names().size());
   for (const RigMesh& m : meshes) expect_clean_solid(m);
 
   const RigMesh& indenter = find(meshes, "bend_indenter");
@@ -105,6 +105,88 @@ TEST(RigMeshes, AreCleanSolidsWithTheRequestedDimensions) {
   expect_box(support.mesh.bounding_box(), {-20e-3, -10e-3, -5e-3}, {20e-3, 10e-3, 0.0}, 1e-15);
   for (const Eigen::Vector3d& v : support.mesh.vertices()) EXPECT_GE(std::abs(v.x()), 0.5e-3 - 1e-18);  // the slot
   EXPECT_NEAR(signed_volume(support.mesh), (40e-3 - 1e-3) * 20e-3 * 5e-3, 1e-15);
+}
+
+// The bundled cutter blades (meshes/blades/): the convention's edge at z = 0 on the y axis, and each design's
+// feature where its name says.
+TEST(RigMeshes, BundledCutterBladesHaveTheirFeatures) {
+  const std::vector<RigMesh> all = make_rig_meshes(RigMeshParams{});
+  std::vector<std::string> blade_names;
+  for (const std::string& n : rig_mesh_names()) {
+    if (n.rfind("blades/", 0) == 0) blade_names.push_back(n);
+  }
+  ASSERT_EQ(blade_names.size(), 8u);
+  const std::vector<RigMesh> blades = make_rig_meshes(RigMeshParams{}, blade_names);
+  ASSERT_EQ(blades.size(), 8u);
+  for (const RigMesh& m : blades) {
+    expect_clean_solid(m);
+    EXPECT_EQ(m.mesh.vertices(), find(all, m.name).mesh.vertices()) << m.name;
+  }
+  const double h = 15e-3, t = 0.5e-3, w = 10e-3;
+  const RigMesh& straight = find(blades, "blades/straight_30deg");
+  expect_box(straight.mesh.bounding_box(), {-0.5 * t, -0.5 * w, 0.0}, {0.5 * t, 0.5 * w, h}, 1e-15);
+  EXPECT_NEAR(measured_wedge_angle(straight.mesh), 30 * kDeg, 1e-12);
+  const RigMesh& blunt = find(blades, "blades/straight_blunt_r0.1mm");
+  expect_box(blunt.mesh.bounding_box(), {-0.5 * t, -0.5 * w, 0.0}, {0.5 * t, 0.5 * w, h}, 1e-15);
+  int arc_vertices = 0;
+  for (const Eigen::Vector3d& v : blunt.mesh.vertices()) {
+    if (v.z() < 0.1e-3) {  // the arc about (0, z = 0.1 mm), below its centre
+      ++arc_vertices;
+      EXPECT_NEAR(std::hypot(v.x(), v.z() - 0.1e-3), 0.1e-3, 1e-15);
+    }
+  }
+  EXPECT_GT(arc_vertices, 0);
+  // Inclined: the edge line (x = 0) rises at tan 30 deg from z = 0 at y = -5 mm.
+  const RigMesh& inclined = find(blades, "blades/inclined_30deg");
+  expect_box(inclined.mesh.bounding_box(), {-0.5 * t, -0.5 * w, 0.0}, {0.5 * t, 0.5 * w, h}, 1e-15);
+  int on_edge = 0;
+  for (const Eigen::Vector3d& v : inclined.mesh.vertices()) {
+    if (v.x() == 0.0 && v.z() < h) {
+      ++on_edge;
+      EXPECT_NEAR(v.z(), (v.y() + 0.5 * w) * std::tan(30 * kDeg), 1e-15);
+    }
+  }
+  EXPECT_EQ(on_edge, 11);
+  // V-notch: the apex at the origin, the edge at |y| / tan 30 deg.
+  const RigMesh& vnotch = find(blades, "blades/vnotch_60deg");
+  bool apex = false;
+  for (const Eigen::Vector3d& v : vnotch.mesh.vertices()) {
+    apex |= v == Eigen::Vector3d::Zero();
+    if (v.x() == 0.0 && v.z() < h) {
+      EXPECT_NEAR(v.z(), std::abs(v.y()) / std::tan(30 * kDeg), 1e-15);
+    }
+  }
+  EXPECT_TRUE(apex);
+  // Serrated: tips at z = 0 every 1 mm from -5 to 5 mm.
+  const RigMesh& serrated = find(blades, "blades/serrated_1mm");
+  int tips = 0;
+  for (const Eigen::Vector3d& v : serrated.mesh.vertices()) {
+    if (v.z() == 0.0) {
+      ++tips;
+      EXPECT_EQ(v.x(), 0.0);
+      EXPECT_NEAR(v.y() * 1e3, std::round(v.y() * 1e3), 1e-12);
+    }
+  }
+  EXPECT_EQ(tips, 11);
+  // Scissors: side by side across the 0.05 mm gap, open 60 deg about the pivot (0, -5 mm, 0).
+  const RigMesh& lower = find(blades, "blades/scissor_lower");
+  const RigMesh& upper = find(blades, "blades/scissor_upper");
+  EXPECT_NEAR(lower.mesh.bounding_box().max.x(), -0.025e-3, 1e-18);
+  EXPECT_NEAR(upper.mesh.bounding_box().min.x(), 0.025e-3, 1e-18);
+  const Eigen::Vector3d pivot(0.0, -5e-3, 0.0);
+  const Eigen::Vector3d tip = pivot + w * Eigen::Vector3d(0.0, std::cos(30 * kDeg), std::sin(30 * kDeg));
+  bool upper_tip = false, lower_tip = false;
+  for (const Eigen::Vector3d& v : upper.mesh.vertices()) {
+    upper_tip |= (v - Eigen::Vector3d(0.025e-3, tip.y(), tip.z())).norm() < 1e-15;
+  }
+  for (const Eigen::Vector3d& v : lower.mesh.vertices()) {
+    lower_tip |= (v - Eigen::Vector3d(-0.025e-3, tip.y(), -tip.z())).norm() < 1e-15;
+  }
+  EXPECT_TRUE(upper_tip) << "the upper edge's far end, 10 mm from the pivot at +30 deg";
+  EXPECT_TRUE(lower_tip) << "the lower edge's far end, at -30 deg";
+  // Anvil: under the whole straight blade, its top 4 mm below the edge.
+  const RigMesh& anvil = find(blades, "blades/anvil");
+  expect_box(anvil.mesh.bounding_box(), {-10e-3, -8e-3, -9e-3}, {10e-3, 8e-3, -4e-3}, 1e-15);
 }
 
 TEST(RigMeshes, FollowTheirParameters) {

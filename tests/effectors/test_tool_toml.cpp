@@ -110,6 +110,67 @@ TEST(ToolToml, ScissorBladeTurnsAboutItsPivot) {
   EXPECT_NEAR(max_point_speed(scissor.spec.kinematics, scissor.reach), 20 * deg * scissor.reach, 1e-15);
 }
 
+// The cutter-blade generators (geometry/blade_generators.h): each loads from TOML with its own keys, builds a
+// clean solid, and refuses its bad values naming the key.
+TEST(ToolToml, CutterBladeGeneratorsLoadAndBuild) {
+  struct Case {
+    const char* generator;
+    const char* keys;
+  };
+  const Case cases[] = {
+      {"straight_blade", "width_mm = 10\nthickness_mm = 0.5\nwedge_angle_deg = 30\nedge_radius_mm = 0.1\n"
+                         "edge_segments = 6\nwidth_segments = 10\n"},
+      {"inclined_blade", "sliding_angle_deg = 30\nheight_mm = 20\n"},
+      {"vnotch_blade", "notch_angle_deg = 60\n"},
+      {"serrated_blade", "serration_pitch_mm = 1\nserration_depth_mm = 0.5\n"},
+      {"scissor_blade", "which = \"upper\"\ngap_mm = 0.1\nopening_angle_deg = 40\npivot_offset_mm = 1\n"
+                        "wedge_angle_deg = 45\n"},
+      {"scissor_blade", "which = \"lower\"\n"},
+      {"anvil", "length_mm = 20\nwidth_mm = 16\nthickness_mm = 5\ntop_z_mm = -4\n"},
+  };
+  for (const Case& c : cases) {
+    const std::string text = std::string("[mesh]\ngenerator = \"") + c.generator + "\"\n" + c.keys;
+    SCOPED_TRACE(text);
+    ToolSpec spec;
+    ASSERT_NO_THROW(spec = parse_tool_toml(text, "cut.toml", "."));
+    EXPECT_EQ(mesh_generator_name(std::get<MeshGenerator>(spec.mesh)), c.generator);
+    Tool tool;
+    ASSERT_NO_THROW(tool = build_tool(spec));
+    EXPECT_TRUE(tool.report.closed()) << tool.report.summary();
+    EXPECT_TRUE(tool.report.consistently_wound()) << tool.report.summary();
+    EXPECT_EQ(tool.report.n_degenerate, 0) << tool.report.summary();
+  }
+  const double deg = std::numbers::pi / 180.0;
+  const auto generator = [](const std::string& keys) {
+    return std::get<MeshGenerator>(parse_tool_toml("[mesh]\n" + keys, "cut.toml", ".").mesh);
+  };
+  const MeshGenerator inclined = generator("generator = \"inclined_blade\"\nsliding_angle_deg = 30\nwidth_mm = 8\n");
+  EXPECT_NEAR(std::get<geometry::InclinedBladeParams>(inclined).sliding_angle, 30 * deg, 1e-15);
+  EXPECT_EQ(std::get<geometry::InclinedBladeParams>(inclined).width, 8e-3);
+  const MeshGenerator upper = generator("generator = \"scissor_blade\"\nwhich = \"upper\"\ngap_mm = 0.1\n");
+  EXPECT_EQ(std::get<ScissorBladeParams>(upper).side, geometry::ScissorSide::kUpper);
+  EXPECT_EQ(std::get<ScissorBladeParams>(upper).gap, 0.1e-3);
+  const geometry::Aabb anvil = generate_mesh(generator("generator = \"anvil\"\ntop_z_mm = -4\n")).bounding_box();
+  EXPECT_EQ(anvil.max.z(), -4e-3);
+  const geometry::Aabb serrated =
+      generate_mesh(generator("generator = \"serrated_blade\"\nserration_pitch_mm = 2\n")).bounding_box();
+  EXPECT_EQ(serrated.min.z(), 0.0);
+
+  expect_error("[mesh]\ngenerator = \"scissor_blade\"\n",
+               {"bad.toml:mesh.which: missing required key", "lower, upper"});
+  expect_error("[mesh]\ngenerator = \"scissor_blade\"\nwhich = \"middle\"\n",
+               {"bad.toml:mesh.which: 'middle' is not valid (valid: lower, upper)"});
+  expect_error("[mesh]\ngenerator = \"inclined_blade\"\nsliding_angle_deg = 80\n",
+               {"bad.toml:mesh: make_inclined_blade: sliding_angle", "[0, 75 deg]"});
+  expect_error("[mesh]\ngenerator = \"inclined_blade\"\nsliding_angle_deg = -5\n",
+               {"bad.toml:mesh.sliding_angle_deg: -5 is out of range (valid: >= 0 deg"});
+  expect_error("[mesh]\ngenerator = \"serrated_blade\"\nserration_pich_mm = 1\n",
+               {"bad.toml:mesh.serration_pich_mm: unknown key", "did you mean 'serration_pitch_mm'"});
+  expect_error("[mesh]\ngenerator = \"vnotch_blade\"\nnotch_angle_deg = 10\n",
+               {"bad.toml:mesh: make_vnotch_blade: height"});
+  expect_error("[mesh]\ngenerator = \"anvil\"\nwhich = \"upper\"\n", {"bad.toml:mesh.which: unknown key"});
+}
+
 // ---- conversions, paths, frames ----
 
 TEST(ToolToml, UnitsAreConvertedOnce) {

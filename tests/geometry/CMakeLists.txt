@@ -4,4 +4,5 @@ stalklab_add_test(geometry_tests
           test_triangle_bvh.cpp
           test_sphere_triangle.cpp
           test_mesh_generators.cpp
+          test_blade_generators.cpp
   LIBS stalklab::geometry)
