@@ -44,7 +44,7 @@ int run_bend_command(const BendOptions& opt) {
   const fs::path out = opt.out;
   ensure_directory(out);
   const lab::BendSpec& spec = opt.spec;
-  print_stalk(spec.stalk);
+  print_stalk(spec.stalk, opt.stalk_source);
   RunFrames frames(opt.out, opt.frames, spec.stroke, "three-point bending");
   const lab::BendResult r = run_one(spec, "three-point bending", frames.observer());
   frames.finish();
@@ -72,6 +72,7 @@ int run_bend_command(const BendOptions& opt) {
                              {"wall_s", h.wall_s}};
   }
   summary["version"] = STALKLAB_VERSION;
+  summary["stalk_parameters"] = opt.stalk_source;
   char title[200];
   std::snprintf(title, sizeof title, "three-point bending: F_max %.2f N, sigma_c %.2f MPa (paper 6.75 MPa)", r.f_max,
                 r.sigma_c * 1e-6);

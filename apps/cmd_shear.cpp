@@ -49,7 +49,7 @@ int run_shear_command(const ShearOptions& opt) {
   const fs::path out = opt.out;
   ensure_directory(out);
   const lab::ShearSpec& spec = opt.spec;
-  print_stalk(spec.stalk);
+  print_stalk(spec.stalk, opt.stalk_source);
   RunFrames frames(opt.out, opt.frames, spec.stroke, "shear test");
   const lab::ShearResult r = run_one(spec, "shear test", frames.observer());
   frames.finish();
@@ -81,6 +81,7 @@ int run_shear_command(const ShearOptions& opt) {
                              {"wall_s", h.wall_s}};
   }
   summary["version"] = STALKLAB_VERSION;
+  summary["stalk_parameters"] = opt.stalk_source;
   char title[200];
   std::snprintf(title, sizeof title, "shear: F_max %.2f N (paper 8.62 N), %s", r.f_max,
                 r.severed ? "severed" : "not severed");

@@ -16,6 +16,7 @@ namespace stalklab::app {
 struct BendOptions {
   lab::BendSpec spec;
   std::string out = "out/bend";
+  std::string stalk_source = "built-in";  // where the stalk parameters came from (printed and in summary.json)
   bool check_rate = false;
   int threads = 0;
   FrameOptions frames;
@@ -25,6 +26,7 @@ int run_bend_command(const BendOptions& opt);
 struct ShearOptions {
   lab::ShearSpec spec;
   std::string out = "out/shear";
+  std::string stalk_source = "built-in";
   bool check_rate = false;
   int threads = 0;
   FrameOptions frames;

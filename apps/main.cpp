@@ -5,35 +5,89 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <iostream>
+#include <map>
 #include <numbers>
+#include <set>
 #include <stdexcept>
 
+#include "apps/calibrate.h"
 #include "apps/cmd_mesh.h"
+#include "apps/sweep.h"
 #include "bench/render_bench.h"
 #include "apps/commands.h"
 #include "render/render_run.h"
 #include "lab/rsm_cli.h"
+#include "lab/stalk_params.h"
 
 namespace {
 
 using namespace stalklab;
 
-void add_stalk_options(CLI::App* cmd, dem::StalkSpec& s, double& d_mm, double& l_mm, double& r_mm, std::string& packing) {
-  cmd->add_option("--diameter-mm", d_mm, "stalk diameter [mm]")->capture_default_str()->check(CLI::PositiveNumber);
-  cmd->add_option("--length-mm", l_mm, "stalk length [mm]")->capture_default_str()->check(CLI::PositiveNumber);
-  cmd->add_option("--particle-radius-mm", r_mm, "particle radius [mm] (not in the paper; default 0.2)")
-      ->capture_default_str()->check(CLI::PositiveNumber);
-  cmd->add_option("--packing", packing, "fcc | random")->capture_default_str()->check(CLI::IsMember({"fcc", "random"}));
-  cmd->add_option("--seed", s.seed, "seed of the random packing")->capture_default_str();
-  cmd->add_option("--density-scale", s.density_scale, "mass scaling factor (>= 1)")->capture_default_str()
-      ->check(CLI::Range(1.0, 1e6));
-  cmd->add_option("--kn", s.bond.normal_stiffness, "bond normal stiffness k_n [N/m^3]")->capture_default_str();
-  cmd->add_option("--kt", s.bond.shear_stiffness, "bond shear stiffness k_t [N/m^3]")->capture_default_str();
-  cmd->add_option("--sigma-max", s.bond.tensile_strength, "bond critical normal stress [Pa]")->capture_default_str();
-  cmd->add_option("--tau-max", s.bond.shear_strength, "bond critical shear stress [Pa]")->capture_default_str();
-  cmd->add_option("--bond-radius-mm", s.bond.radius, "bonded disc radius R_B [mm]")->capture_default_str()
-      ->check(CLI::PositiveNumber);
-}
+// The stalk options of a protocol: the stalk starts from the parameter file (--stalk FILE, else the default
+// stalk, lab/stalk_params.h) for the run's torque-feedback setting; options given on the command line override it.
+struct StalkCli {
+  std::string file;
+  double d_mm = 0, l_mm = 0, r_mm = 0, rb_mm = 0, density_scale = 1, kn = 0, kt = 0, sigma = 0, tau = 0;
+  std::uint64_t seed = 1;
+  std::string packing;
+  std::vector<CLI::Option*> given;
+
+  void add(CLI::App* cmd) {
+    const dem::StalkSpec s = lab::default_stalk(true);
+    d_mm = s.diameter * 1e3, l_mm = s.length * 1e3, r_mm = s.particle_radius * 1e3, rb_mm = s.bond.radius * 1e3;
+    density_scale = s.density_scale, kn = s.bond.normal_stiffness, kt = s.bond.shear_stiffness;
+    sigma = s.bond.tensile_strength, tau = s.bond.shear_strength, seed = s.seed;
+    packing = s.packing == dem::Packing::kFcc ? "fcc" : "random";
+    cmd->add_option("--stalk", file, "stalk parameter file (TOML; default: " + lab::default_stalk_file().string() +
+                                         " when present)")->check(CLI::ExistingFile);
+    given = {
+        cmd->add_option("--diameter-mm", d_mm, "stalk diameter [mm]")->capture_default_str()->check(CLI::PositiveNumber),
+        cmd->add_option("--length-mm", l_mm, "stalk length [mm]")->capture_default_str()->check(CLI::PositiveNumber),
+        cmd->add_option("--particle-radius-mm", r_mm, "particle radius [mm] (not in the paper)")
+            ->capture_default_str()->check(CLI::PositiveNumber),
+        cmd->add_option("--packing", packing, "fcc | random")->capture_default_str()
+            ->check(CLI::IsMember({"fcc", "random"})),
+        cmd->add_option("--seed", seed, "seed of the random packing")->capture_default_str(),
+        cmd->add_option("--density-scale", density_scale, "mass scaling factor (>= 1)")->capture_default_str()
+            ->check(CLI::Range(1.0, 1e6)),
+        cmd->add_option("--kn", kn, "bond normal stiffness k_n [N/m^3]")->capture_default_str(),
+        cmd->add_option("--kt", kt, "bond shear stiffness k_t [N/m^3]")->capture_default_str(),
+        cmd->add_option("--sigma-max", sigma, "bond critical normal stress [Pa]")->capture_default_str(),
+        cmd->add_option("--tau-max", tau, "bond critical shear stress [Pa]")->capture_default_str(),
+        cmd->add_option("--bond-radius-mm", rb_mm, "bonded disc radius R_B [mm]")->capture_default_str()
+            ->check(CLI::PositiveNumber)};
+  }
+
+  // The stalk for a run with this torque-feedback setting; `source` says where its parameters came from.
+  dem::StalkSpec resolve(bool torque_feedback, std::string& source) const {
+    const lab::StalkParameters p = file.empty() ? lab::default_stalk_parameters() : lab::load_stalk_toml(file);
+    dem::StalkSpec s = p.for_feedback(torque_feedback);
+    source = p.source;
+    if (const auto v = p.provenance.find("verified"); v != p.provenance.end() && v->second != "yes") {
+      const auto what = p.provenance.find("verification");
+      source += " [calibration NOT verified: " + (what == p.provenance.end() ? std::string("?") : what->second) + "]";
+    }
+    bool overridden = false;
+    auto set = [&](int i, auto& field, auto value) {
+      if (given[static_cast<std::size_t>(i)]->count() == 0) return;
+      field = value;
+      overridden = true;
+    };
+    set(0, s.diameter, d_mm * 1e-3);
+    set(1, s.length, l_mm * 1e-3);
+    set(2, s.particle_radius, r_mm * 1e-3);
+    set(3, s.packing, packing == "random" ? dem::Packing::kRandomDense : dem::Packing::kFcc);
+    set(4, s.seed, seed);
+    set(5, s.density_scale, density_scale);
+    set(6, s.bond.normal_stiffness, kn);
+    set(7, s.bond.shear_stiffness, kt);
+    set(8, s.bond.tensile_strength, sigma);
+    set(9, s.bond.shear_strength, tau);
+    set(10, s.bond.radius, rb_mm * 1e-3);
+    if (overridden) source += ", with command-line overrides";
+    return s;
+  }
+};
 
 void add_frame_options(CLI::App* cmd, app::FrameOptions& f) {
   cmd->add_option("--frames", f.frames, "write this many frames evenly over the stroke (OUT/frames, snapshots, vtk)")
@@ -49,12 +103,6 @@ void add_frame_options(CLI::App* cmd, app::FrameOptions& f) {
       ->check(CLI::Range(16, 8192))->each([&f](const std::string&) { f.height = f.width * 9 / 16; });
 }
 
-void apply_stalk_units(dem::StalkSpec& s, double d_mm, double l_mm, double r_mm, const std::string& packing) {
-  s.diameter = d_mm * 1e-3;
-  s.length = l_mm * 1e-3;
-  s.particle_radius = r_mm * 1e-3;
-  s.packing = packing == "random" ? dem::Packing::kRandomDense : dem::Packing::kFcc;
-}
 
 }  // namespace
 
@@ -71,13 +119,10 @@ int main(int argc, char** argv) {
 
   // ---- bend ----
   app::BendOptions bend;
-  double d_mm = bend.spec.stalk.diameter * 1e3, l_mm = bend.spec.stalk.length * 1e3;
-  double r_mm = bend.spec.stalk.particle_radius * 1e3;
-  std::string packing = "fcc";
+  StalkCli bend_stalk;
   double span_mm = bend.spec.rig.span * 1e3, stroke_mm = bend.spec.stroke * 1e3;
   double speed_mm_per_s = bend.spec.probe_speed * 1e3;
   std::string feedback = "on";
-  bend.spec.stalk.bond.radius *= 1e3;  // shown in mm by --bond-radius-mm
   auto* cmd_bend = app.add_subcommand("bend", "three-point bending of the stalk (paper's P/3PB test)");
   cmd_bend->add_option("--out", bend.out, "output directory")->capture_default_str();
   cmd_bend->add_flag("--check-rate", bend.check_rate, "rerun at half the loading speed and report the change in F_max");
@@ -93,20 +138,17 @@ int main(int argc, char** argv) {
   std::string bend_rig = "mesh";
   cmd_bend->add_option("--rig", bend_rig, "mesh (triangulated supports and probe) | walls (analytic cylinders)")
       ->capture_default_str()->check(CLI::IsMember({"mesh", "walls"}));
-  add_stalk_options(cmd_bend, bend.spec.stalk, d_mm, l_mm, r_mm, packing);
+  bend_stalk.add(cmd_bend);
   add_frame_options(cmd_bend, bend.frames);
 
   // ---- shear ----
   app::ShearOptions shear;
-  double sd_mm = shear.spec.stalk.diameter * 1e3, sl_mm = shear.spec.stalk.length * 1e3;
-  double sr_mm = shear.spec.stalk.particle_radius * 1e3;
-  std::string s_packing = "fcc";
+  StalkCli shear_stalk;
   double s_stroke_mm = shear.spec.stroke * 1e3, blade_mm_per_s = shear.spec.blade_speed * 1e3;
   double wedge_deg = shear.spec.rig.blade.wedge_angle * 180.0 / 3.14159265358979323846;
   double blade_t_mm = shear.spec.rig.blade.thickness * 1e3, edge_r_mm = shear.spec.rig.blade.edge_radius * 1e3;
   double slot_mm = shear.spec.rig.slot * 1e3;
   std::string s_feedback = "on";
-  shear.spec.stalk.bond.radius *= 1e3;
   auto* cmd_shear = app.add_subcommand("shear", "shear test of the stalk (paper's P/MORS razor blade)");
   cmd_shear->add_option("--out", shear.out, "output directory")->capture_default_str();
   cmd_shear->add_flag("--check-rate", shear.check_rate, "rerun at half the blade speed and report the change in F_max");
@@ -126,8 +168,71 @@ int main(int argc, char** argv) {
   cmd_shear->add_option("--torque-feedback", s_feedback, "apply bond moments to the particles: on | off (EDEM internal)")
       ->capture_default_str()->check(CLI::IsMember({"on", "off"}));
   cmd_shear->add_option("--threads", shear.threads, "OpenMP threads (default: all cores)");
-  add_stalk_options(cmd_shear, shear.spec.stalk, sd_mm, sl_mm, sr_mm, s_packing);
+  shear_stalk.add(cmd_shear);
   add_frame_options(cmd_shear, shear.frames);
+
+  // ---- sweep ----
+  std::string sweep_file;
+  app::SweepOptions sweep_opt;
+  auto* cmd_sweep = app.add_subcommand("sweep", "run a protocol over design parameters (grid, Latin hypercube, stalk "
+                                                "variants, packing repeats) as parallel processes; resumable");
+  cmd_sweep->add_option("file", sweep_file, "sweep file (TOML; see examples/sweeps/)")->required()->check(CLI::ExistingFile);
+  cmd_sweep->add_option("--out", sweep_opt.out, "output folder (results.csv, summary.md, points/)")->capture_default_str();
+  cmd_sweep->add_option("-j,--jobs", sweep_opt.jobs, "runs at a time (one thread each)")->capture_default_str()
+      ->check(CLI::Range(1, 256));
+
+  // ---- calibrate ----
+  app::CalibrateOptions cal;
+  std::string cal_feedback = "on";
+  auto* cmd_cal = app.add_subcommand(
+      "calibrate", "calibrate the bond parameters against the paper's bending strength and shear force (designs of "
+                   "experiments, response surfaces, direct search, verification); writes the default stalk file");
+  cmd_cal->add_option("what", cal.what, "bending | shear | all")->capture_default_str()
+      ->check(CLI::IsMember({"bending", "shear", "all"}));
+  cmd_cal->add_option("--out", cal.out, "output folder (report.md, calibration.json, designs, plots, runs/)")
+      ->capture_default_str();
+  cmd_cal->add_option("-j,--jobs", cal.jobs, "simulations at a time (one thread each)")->capture_default_str()
+      ->check(CLI::Range(1, 256));
+  cmd_cal->add_option("--torque-feedback", cal_feedback, "bond torque feedback settings to calibrate: on | off | on,off")
+      ->capture_default_str()->check(CLI::IsMember({"on", "off", "on,off", "off,on"}));
+  cmd_cal->add_option("--bending-centre-runs", cal.bending_centre, "centre runs of the Box-Behnken design")
+      ->capture_default_str()->check(CLI::Range(2, 20));
+  cmd_cal->add_option("--shear-centre-runs", cal.shear_centre, "centre runs of the 3x3 shear design")
+      ->capture_default_str()->check(CLI::Range(2, 20));
+  cmd_cal->add_option("--direct-seeds", cal.direct_seeds, "packings averaged per direct-search evaluation")
+      ->capture_default_str()->check(CLI::Range(1, 20));
+  cmd_cal->add_option("--max-evaluations", cal.max_evaluations,
+                      "direct-search budget (simulator evaluations; 0 skips the direct search)")
+      ->capture_default_str()->check(CLI::Range(0, 200));
+  cmd_cal->add_option("--verify-seeds", cal.verify_seeds, "packings of the verification runs")->capture_default_str()
+      ->check(CLI::Range(2, 50));
+  cmd_cal->add_flag("!--no-rate-check", cal.check_rate, "skip the half-speed rerun of the verification");
+  cmd_cal->add_option("--levels-bending", cal.levels_bending,
+                      "bending factor levels (CSV code,kn_N_per_m3,kt_N_per_m3,Rj_m; e.g. the paper's Table 3)")
+      ->check(CLI::ExistingFile);
+  cmd_cal->add_option("--levels-shear", cal.levels_shear, "shear factor levels (CSV code,sigma_max_Pa,tau_max_Pa)")
+      ->check(CLI::ExistingFile);
+  cmd_cal->add_option("--write", cal.write_file, "parameter file to write when verified (default: " +
+                                                    lab::default_stalk_file().string() + ")");
+  cmd_cal->add_flag("!--no-write", cal.write, "do not write the parameter file");
+  cmd_cal->add_flag("--write-unverified", cal.write_unverified,
+                    "write the parameter file even when verification fails (it says verified = \"no\", and every run "
+                    "that uses it says so)");
+
+  // ---- validate ----
+  app::ValidateOptions val;
+  std::string val_feedback = "on";
+  auto* cmd_val = app.add_subcommand("validate", "bending strength and maximum shear force of the default stalk with "
+                                                 "their scatter over packing seeds (JSON)");
+  cmd_val->add_option("--out", val.out, "output folder (validate.json, runs/)")->capture_default_str();
+  cmd_val->add_option("-j,--jobs", val.jobs, "simulations at a time (one thread each)")->capture_default_str()
+      ->check(CLI::Range(1, 256));
+  cmd_val->add_option("--seeds", val.seeds, "packing seeds 1..N")->capture_default_str()->check(CLI::Range(1, 100));
+  cmd_val->add_option("--torque-feedback", val_feedback, "on | off")->capture_default_str()
+      ->check(CLI::IsMember({"on", "off"}));
+  cmd_val->add_option("--stalk", val.stalk_file, "stalk parameter file (default: the default stalk)")
+      ->check(CLI::ExistingFile);
+  cmd_val->add_flag("--json", val.json_only, "print only the JSON object on stdout");
 
   // ---- render ----
   render::RenderRunOptions rr;
@@ -220,10 +325,11 @@ int main(int argc, char** argv) {
       {"--slot-width-mm", &rp.shear_support.slot_width, "shear support slot width along x [mm]"}};
   double mesh_wedge_deg = rp.wedge_angle * 180.0 / std::numbers::pi;
   auto* cmd_mesh = app.add_subcommand("mesh", "write the test-rig meshes (bending indenter and supports, P/MORS "
-                                              "shear blade and support) as STL");
+                                              "shear blade and support) and the bundled cutter blades as STL");
   cmd_mesh->add_option("--out", mesh.out, "output folder")->capture_default_str();
-  cmd_mesh->add_option("--only", mesh.only, "write only these: bend_indenter, bend_supports, shear_blade_pmors, "
-                                            "shear_support")->delimiter(',')
+  std::string mesh_names;
+  for (const std::string& n : effectors::rig_mesh_names()) mesh_names += (mesh_names.empty() ? "" : ", ") + n;
+  cmd_mesh->add_option("--only", mesh.only, "write only these: " + mesh_names)->delimiter(',')
       ->check(CLI::IsMember(effectors::rig_mesh_names()));
   cmd_mesh->add_flag("--ascii", mesh.ascii, "ASCII STL (17 digits) instead of binary (float32)");
   for (std::size_t i = 0; i < std::size(mm_options); ++i) {
@@ -252,14 +358,34 @@ int main(int argc, char** argv) {
 
   try {
     if (cmd_bend->parsed()) {
-      bend.spec.stalk.bond.radius *= 1e-3;
-      apply_stalk_units(bend.spec.stalk, d_mm, l_mm, r_mm, packing);
       bend.spec.rig.span = span_mm * 1e-3;
       bend.spec.stroke = stroke_mm * 1e-3;
       bend.spec.probe_speed = speed_mm_per_s * 1e-3;
       bend.spec.bond_torque_feedback = feedback == "on";
+      bend.spec.stalk = bend_stalk.resolve(bend.spec.bond_torque_feedback, bend.stalk_source);
       bend.spec.geometry = bend_rig == "walls" ? lab::RigGeometry::kWalls : lab::RigGeometry::kMesh;
       return app::run_bend_command(bend);
+    }
+    if (cmd_sweep->parsed()) {
+      std::map<std::string, std::set<std::string>> valid;
+      for (auto* sub : {cmd_bend, cmd_shear}) {
+        std::set<std::string>& names = valid[sub->get_name()];
+        for (const CLI::Option* o : sub->get_options())
+          for (const std::string& n : o->get_lnames()) names.insert(n);
+      }
+      const app::SweepSpec spec = app::load_sweep_toml(sweep_file, valid);
+      const app::SweepReport rep = app::run_sweep(spec, sweep_opt);
+      return rep.failed == 0 ? 0 : 4;
+    }
+    if (cmd_cal->parsed()) {
+      cal.feedback.clear();
+      if (cal_feedback.find("on") != std::string::npos) cal.feedback.push_back(true);
+      if (cal_feedback.find("off") != std::string::npos) cal.feedback.push_back(false);
+      return app::run_calibrate_command(cal);
+    }
+    if (cmd_val->parsed()) {
+      val.torque_feedback = val_feedback == "on";
+      return app::run_validate_command(val);
     }
     if (cmd_render->parsed()) {
       rr.settings.camera = render::parse_camera_preset(rr_camera);
@@ -268,8 +394,6 @@ int main(int argc, char** argv) {
       return render::render_run_dir(rr_dir, rr);
     }
     if (cmd_shear->parsed()) {
-      shear.spec.stalk.bond.radius *= 1e-3;
-      apply_stalk_units(shear.spec.stalk, sd_mm, sl_mm, sr_mm, s_packing);
       shear.spec.stroke = s_stroke_mm * 1e-3;
       shear.spec.blade_speed = blade_mm_per_s * 1e-3;
       shear.spec.rig.blade.wedge_angle = wedge_deg * 3.14159265358979323846 / 180.0;
@@ -277,6 +401,7 @@ int main(int argc, char** argv) {
       shear.spec.rig.blade.edge_radius = edge_r_mm * 1e-3;
       shear.spec.rig.slot = slot_mm * 1e-3;
       shear.spec.bond_torque_feedback = s_feedback == "on";
+      shear.spec.stalk = shear_stalk.resolve(shear.spec.bond_torque_feedback, shear.stalk_source);
       return app::run_shear_command(shear);
     }
     if (cmd_mesh->parsed()) {

@@ -16,10 +16,14 @@ void print_stroke_progress(double fraction, double travel_m, double force_n, int
   if (fraction >= 1.0) std::fprintf(stderr, "\n");
 }
 
-void print_stalk(const dem::StalkSpec& s) {
+void print_stalk(const dem::StalkSpec& s, const std::string& source) {
   const dem::StalkModel stalk = dem::build_stalk(s);
-  std::printf("stalk: D %.2f mm, L %.2f mm, r %.3f mm %s packing: %s\n", s.diameter * 1e3, s.length * 1e3,
-              s.particle_radius * 1e3, dem::to_string(s.packing), stalk.stats.describe().c_str());
+  std::printf("stalk: D %.2f mm, L %.2f mm, r %.3f mm %s packing (seed %llu): %s\n", s.diameter * 1e3, s.length * 1e3,
+              s.particle_radius * 1e3, dem::to_string(s.packing), static_cast<unsigned long long>(s.seed),
+              stalk.stats.describe().c_str());
+  std::printf("stalk parameters: %s; bonds k_n %.4g N/m^3, k_t %.4g N/m^3, sigma_max %.4g Pa, tau_max %.4g Pa, "
+              "R_B %.4g mm\n", source.c_str(), s.bond.normal_stiffness, s.bond.shear_stiffness, s.bond.tensile_strength,
+              s.bond.shear_strength, s.bond.radius * 1e3);
   std::fflush(stdout);
 }
 

@@ -19,7 +19,8 @@ namespace stalklab::app {
 void print_stroke_progress(double fraction, double travel_m, double force_n, int broken_bonds, double wall_s,
                            const char* extra = "");
 // The stalk line printed before a run: size, packing and the builder's statistics.
-void print_stalk(const dem::StalkSpec& stalk);
+// The stalk's line (sizes, packing, counts) and where its parameters came from.
+void print_stalk(const dem::StalkSpec& stalk, const std::string& source);
 // After a run: the time step and its terms, steps, threads, wall time and the quasi-static check.
 void print_run_stats(double dt, const dem::TimeStepReport& time_step, long long steps, int threads, double wall_s,
                      double kinetic_to_work_max);

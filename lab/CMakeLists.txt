@@ -5,6 +5,8 @@ add_library(stalklab_lab
   severance.cpp
   shear_test.cpp
   crosscheck.cpp
+  stalk_params.cpp
+  calibration.cpp
   # calibration statistics: design tables, designs of experiments, response surfaces, optimisation, `rsm`
   design_table.cpp
   doe.cpp
@@ -14,4 +16,5 @@ add_library(stalklab_lab
 add_library(stalklab::lab ALIAS stalklab_lab)
 target_link_libraries(stalklab_lab
   PUBLIC stalklab::dem stalklab::geometry Eigen3::Eigen NLopt::nlopt Boost::headers nlohmann_json::nlohmann_json
-  PRIVATE stalklab::options)
+  PRIVATE stalklab::options tomlplusplus::tomlplusplus)
+target_compile_definitions(stalklab_lab PRIVATE STALKLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

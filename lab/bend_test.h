@@ -13,6 +13,7 @@
 
 #include "dem/simulation.h"
 #include "dem/stalk_builder.h"
+#include "lab/stalk_params.h"
 #include "lab/three_point_rig.h"
 
 namespace stalklab::lab {
@@ -20,7 +21,7 @@ namespace stalklab::lab {
 inline constexpr double kPaperBendingStrength = 6.75e6;  // [Pa] Table 1 mean of 20 stalks
 
 struct BendSpec {
-  dem::StalkSpec stalk;           // the default calibrated stalk
+  dem::StalkSpec stalk = default_stalk();  // the default stalk (lab/stalk_params.h); torque feedback on
   ThreePointRigSpec rig;          // span 30 mm, 2 mm supports and probe
   double stroke = 6e-3;           // [m] paper: 2 mm/s for 3 s
   // Quasi-static loading (DESIGN.md): the paper's 2 mm/s would take ~4e7 steps. The probe runs faster and the

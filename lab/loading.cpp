@@ -56,6 +56,11 @@ std::int64_t run_stroke(dem::Simulation& sim, const LoadProfile& profile, const 
       s.work = driver.work();
       s.broken = static_cast<int>(sim.breaks().size());
       sample(s);
+      if (driver.finished && k < total && driver.finished()) {
+        if (on_step) on_step(sim, s.time, s.travel, true);
+        if (progress) progress(1.0, k);
+        return k;
+      }
     }
     if (progress && (k % report_every == 0 || k == total)) progress(static_cast<double>(k) / total, k);
   }

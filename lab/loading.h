@@ -48,6 +48,8 @@ struct StrokeDriver {
   // Reads the tool: upward reaction [N] and work done on the particles [J].
   std::function<double()> force;
   std::function<double()> work;
+  // Optional: checked after each sample; true ends the stroke there (e.g. a shear run once the stalk is severed).
+  std::function<bool()> finished;
 };
 
 // Called after every step with the time since the start of the stroke [s], the tool travel [m] and whether it was

@@ -111,6 +111,12 @@ ShearResult run_shear(const ShearSpec& spec, const ShearObserver& observer) {
   StrokeDriver driver;
   driver.force = [&] { return sim.mesh_force(rig.blade).z; };
   driver.work = [&] { return sim.mesh_work(rig.blade); };
+  if (spec.stop_after_severance >= 0.0) {
+    driver.finished = [&] {
+      return res.severed && !res.curve.empty() &&
+             res.curve.back().travel >= res.travel_at_severance + spec.stop_after_severance;
+    };
+  }
   auto sample = [&](const StrokeSample& s) {
     ShearPoint p;
     p.travel = s.travel;
@@ -142,6 +148,7 @@ ShearResult run_shear(const ShearSpec& spec, const ShearObserver& observer) {
   };
   res.steps = run_stroke(sim, profile, driver, spec.curve_points, sample, report, observer.step);
   res.energy = sim.mesh_work(rig.blade);
+  res.travel_end = res.curve.empty() ? 0.0 : res.curve.back().travel;
   record_run_end(res, sim, spec.stroke, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
                  [](const ShearPoint& p) { return p.travel; });
   res.crush_zone_width = crush_zone_width(res.breaks);
@@ -181,6 +188,9 @@ nlohmann::json ShearResult::summary(const ShearSpec& spec) const {
   j["local_damping"] = spec.local_damping;
   j["bond_torque_feedback"] = spec.bond_torque_feedback;
   j["stroke_m"] = spec.stroke;
+  j["travel_end_m"] = travel_end;
+  j["stop_after_severance_m"] = spec.stop_after_severance >= 0.0 ? nlohmann::json(spec.stop_after_severance)
+                                                                  : nlohmann::json(nullptr);
   j["blade"] = {{"width_m", spec.rig.blade.width},
                 {"thickness_m", spec.rig.blade.thickness},
                 {"wedge_angle_deg", spec.rig.blade.wedge_angle * 180.0 / 3.14159265358979323846},

@@ -14,6 +14,7 @@
 
 #include "dem/simulation.h"
 #include "dem/stalk_builder.h"
+#include "lab/stalk_params.h"
 #include "geometry/mesh_generators.h"
 #include "lab/loading.h"
 #include "lab/severance.h"
@@ -41,7 +42,7 @@ struct ShearRigSpec {
 };
 
 struct ShearSpec {
-  dem::StalkSpec stalk;            // the default calibrated stalk
+  dem::StalkSpec stalk = default_stalk();  // the default stalk (lab/stalk_params.h); torque feedback on
   ShearRigSpec rig;
   double stroke = 6e-3;            // [m]
   // [m/s] Slower than bending: the blade squeezes particles aside at deep overlaps, and the contact damping and
@@ -54,6 +55,9 @@ struct ShearSpec {
   double dt = 0.0;                 // [s], 0 = automatic
   int curve_points = 400;
   SeveranceSpec severance;
+  // [m] Once severed, the blade goes on this much further and the run ends (the rest of the stroke only moves
+  // the pieces apart); < 0 runs the whole stroke.
+  double stop_after_severance = 0.25e-3;
   double effective_ramp() const { return ramp < 0.2 * stroke ? ramp : 0.2 * stroke; }
   LoadProfile profile() const { return {blade_speed, effective_ramp(), stroke}; }
   void validate() const;           // throws std::invalid_argument naming the key
@@ -76,6 +80,7 @@ struct ShearResult {
   bool severed = false;
   double travel_at_severance = -1.0;  // [m], -1 when not severed
   double time_at_severance = -1.0;    // [s]
+  double travel_end = 0.0;         // [m] blade travel when the run ended (< stroke: stopped after severance)
   double crush_zone_width = 0.0;   // [m] 5-95 % spread of the broken bonds' x positions
   double kinetic_to_work_max = 0.0;
   int particles = 0, bonds = 0, broken_bonds = 0;

@@ -21,6 +21,7 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/geometry/CMakeLists.txt)
 endif()
 add_subdirectory(effectors)
 add_subdirectory(lab)
+add_subdirectory(apps)
 add_subdirectory(render)
 
 add_test(NAME cli_smoke COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_smoke.sh $<TARGET_FILE:stalklab>)

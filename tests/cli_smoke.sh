@@ -41,4 +41,29 @@ printf 'name = "x"\nmaterial = "steel"\nspeeed = 1\n' > "$out/bad.toml"
 if "$tool" tool check "$out/bad.toml" > "$out/tbad" 2>&1; then echo "unknown tool key accepted"; exit 1; fi
 grep -q "bad.toml:speeed" "$out/tbad" || { cat "$out/tbad"; exit 1; }
 "$tool" crosscheck edem --help | grep -q -- --torque-feedback
+# a sweep of short bending runs as two processes: rows, a rerun that reuses them, a bad sweep file
+cat > "$out/sweep.toml" <<'TOML'
+protocol = "bend"
+metrics = ["F_max_N", "sigma_c_Pa"]
+[fixed]
+length_mm = 14
+stroke_mm = 0.05
+speed_mm_per_s = 500
+[grid]
+span_mm = [10, 11]
+TOML
+"$tool" sweep "$out/sweep.toml" -j 2 --out "$out/sweep" > "$out/swlog" 2>&1 || { cat "$out/swlog"; exit 1; }
+[ "$(wc -l < "$out/sweep/results.csv")" = 3 ] || { cat "$out/sweep/results.csv"; exit 1; }
+head -1 "$out/sweep/results.csv" | grep -q '^point,variant,seed,span_mm,F_max_N,sigma_c_Pa,status'
+"$tool" sweep "$out/sweep.toml" -j 2 --out "$out/sweep" > "$out/swlog2" 2>&1 || { cat "$out/swlog2"; exit 1; }
+grep -q "2 reused" "$out/swlog2" || { cat "$out/swlog2"; exit 1; }
+[ "$(wc -l < "$out/sweep/results.csv")" = 3 ]
+printf 'protocol = "bend"\n[grid]\nspan = [10]\n' > "$out/badsweep.toml"
+if "$tool" sweep "$out/badsweep.toml" > "$out/swbad" 2>&1; then echo "bad sweep option accepted"; exit 1; fi
+grep -q "badsweep.toml:grid.span: 'span' is not an option of \`stalklab bend\`" "$out/swbad" || { cat "$out/swbad"; exit 1; }
+"$tool" calibrate --help | grep -q -- --levels-bending
+"$tool" validate --help | grep -q -- --seeds
+printf '[bond]\nkn = 1\n' > "$out/badstalk.toml"
+if "$tool" bend --stalk "$out/badstalk.toml" > "$out/sbad" 2>&1; then echo "bad stalk file accepted"; exit 1; fi
+grep -q "badstalk.toml:bond.kn: unknown key" "$out/sbad" || { cat "$out/sbad"; exit 1; }
 echo "cli smoke: ok"

@@ -3,3 +3,4 @@ stalklab_add_test(test_lab_stats SOURCES test_rsm.cpp test_doe.cpp LIBS stalklab
 stalklab_add_test(test_lab_bend SOURCES test_bend.cpp LIBS stalklab::lab)
 stalklab_add_test(test_lab_shear SOURCES test_shear.cpp LIBS stalklab::lab)
 stalklab_add_test(test_lab_crosscheck SOURCES test_crosscheck.cpp LIBS stalklab::lab)
+stalklab_add_test(test_lab_calibration SOURCES test_calibration.cpp LIBS stalklab::lab)

@@ -1,0 +1,58 @@
+// `stalklab calibrate` and `stalklab validate` (apps/cmd_calibrate.cpp): lab/calibration.h run with separate
+// `stalklab bend` / `stalklab shear` processes.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "dem/stalk_builder.h"
+#include "lab/bend_test.h"
+#include "lab/calibration.h"
+#include "lab/shear_test.h"
+
+namespace stalklab::app {
+
+struct RunProtocolSettings {
+  double probe_speed = lab::BendSpec{}.probe_speed;   // [m/s] bending
+  double blade_speed = lab::ShearSpec{}.blade_speed;  // [m/s] shear
+  std::string stalk_file;                             // --stalk for the runs (the other stalk fields); empty: default
+};
+
+// Runs each request as `stalklab bend|shear --out RUNS/<test>_s<seed>_<key> --threads 1 ...`, `jobs` at a time;
+// finished runs (their summary.json exists) are reused.
+lab::Executor make_process_executor(const std::filesystem::path& runs_dir, const dem::StalkSpec& stalk,
+                                    const RunProtocolSettings& settings, int jobs);
+
+struct CalibrateOptions {
+  std::string what = "all";              // bending | shear | all
+  std::string out = "out/calibration";
+  int jobs = 2;
+  std::vector<bool> feedback = {true};   // torque-feedback settings to calibrate (one bond set each)
+  int bending_centre = 3;                // centre runs of the Box–Behnken design (each its own packing seed)
+  int shear_centre = 2;                  // centre runs of the 3x3 shear design
+  int direct_seeds = 1;                  // packings averaged per direct-search evaluation
+  int max_evaluations = 8;               // direct-search budget (simulator evaluations); 0 = skip it
+  int verify_seeds = 3;                  // packings of the verification
+  bool check_rate = true;                // verification also at half the loading speed (one seed)
+  std::string levels_bending;            // CSV levels table (code,kn_N_per_m3,kt_N_per_m3,Rj_m); empty: built-in
+  std::string levels_shear;              // CSV levels table (code,sigma_max_Pa,tau_max_Pa); empty: built-in
+  std::string write_file;                // the parameter file to write; empty: lab::default_stalk_file()
+  bool write = true;                     // write it when verification passes
+  bool write_unverified = false;         // write it even when verification fails (marked verified = "no")
+  RunProtocolSettings protocol;
+};
+int run_calibrate_command(const CalibrateOptions& opt);
+
+struct ValidateOptions {
+  std::string out = "out/validate";
+  int jobs = 2;
+  int seeds = 3;                         // packing seeds 1..N
+  bool torque_feedback = true;
+  std::string stalk_file;                // empty: the default stalk
+  RunProtocolSettings protocol;
+  bool json_only = false;                // print only the JSON object on stdout
+};
+int run_validate_command(const ValidateOptions& opt);
+
+}  // namespace stalklab::app

@@ -1,0 +1,555 @@
+// `stalklab calibrate bending|shear|all` and `stalklab validate`: the calibration method of lab/calibration.h
+// with every simulation a separate `stalklab bend` or `stalklab shear` process (one thread each, -j at a time).
+// Each run lives in OUT/runs/<test>_<key>/ (key = hash of its arguments) with its summary.json, curve and log,
+// so an interrupted calibration started again reuses every finished run.
+#include "apps/calibrate.h"
+
+#include <omp.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "apps/output.h"
+#include "apps/process_pool.h"
+#include "lab/bend_test.h"
+#include "lab/design_table.h"
+#include "lab/shear_test.h"
+
+namespace stalklab::app {
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string num(double v) {
+  char b[40];
+  std::snprintf(b, sizeof b, "%.10g", v);
+  return b;
+}
+
+// Arguments of one protocol run for a request (without --out).
+std::vector<std::string> run_args(const lab::RunRequest& q, const dem::StalkSpec& stalk, const RunProtocolSettings& ps) {
+  std::vector<std::string> a;
+  a.push_back(q.test == lab::CalibTest::kBending ? "bend" : "shear");
+  a.insert(a.end(), {"--threads", "1", "--diameter-mm", num(stalk.diameter * 1e3), "--length-mm", num(stalk.length * 1e3),
+                     "--particle-radius-mm", num(stalk.particle_radius * 1e3), "--packing",
+                     stalk.packing == dem::Packing::kFcc ? "fcc" : "random", "--seed", std::to_string(q.seed),
+                     "--kn", num(q.bond.normal_stiffness), "--kt", num(q.bond.shear_stiffness), "--sigma-max",
+                     num(q.bond.tensile_strength), "--tau-max", num(q.bond.shear_strength), "--bond-radius-mm",
+                     num(q.bond.radius * 1e3), "--torque-feedback", q.torque_feedback ? "on" : "off"});
+  if (q.test == lab::CalibTest::kBending) {
+    a.insert(a.end(), {"--speed-mm-per-s", num(ps.probe_speed * 1e3)});
+  } else {
+    a.insert(a.end(), {"--speed-mm-per-s", num(ps.blade_speed * 1e3)});
+  }
+  if (!ps.stalk_file.empty()) a.insert(a.end(), {"--stalk", ps.stalk_file});
+  return a;
+}
+
+}  // namespace
+
+lab::Executor make_process_executor(const fs::path& runs_dir, const dem::StalkSpec& stalk, const RunProtocolSettings& ps,
+                                    int jobs) {
+  return [=](const std::vector<lab::RunRequest>& req) {
+    std::vector<PoolJob> pj;
+    for (const lab::RunRequest& q : req) {
+      PoolJob j;
+      j.args = run_args(q, stalk, ps);
+      const std::string key = job_key(j.args);
+      j.folder = runs_dir / (j.args[0] + "_s" + std::to_string(q.seed) + "_" + key.substr(0, 12));
+      j.args.insert(j.args.begin() + 1, {"--out", j.folder.string()});
+      j.done_file = j.folder / "summary.json";
+      char label[160];
+      std::snprintf(label, sizeof label, "%-5s seed %-4llu kn %.3g kt %.3g R_B %.3g mm sigma %.3g tau %.3g", j.args[0].c_str(),
+                    static_cast<unsigned long long>(q.seed), q.bond.normal_stiffness, q.bond.shear_stiffness,
+                    q.bond.radius * 1e3, q.bond.tensile_strength, q.bond.shear_strength);
+      j.label = label;
+      pj.push_back(j);
+    }
+    PoolOptions po;
+    po.jobs = jobs;
+    const std::vector<PoolOutcome> out = run_pool(pj, po);
+    std::vector<lab::RunResponse> res(req.size());
+    for (std::size_t i = 0; i < req.size(); ++i) {
+      lab::RunResponse& r = res[i];
+      if (!out[i].ok) {
+        r.error = out[i].error;
+        continue;
+      }
+      try {
+        std::ifstream in(pj[i].done_file);
+        r.summary = nlohmann::json::parse(in);
+        r.value = r.summary.at(req[i].test == lab::CalibTest::kBending ? "sigma_c_Pa" : "F_max_N").get<double>();
+        r.ok = std::isfinite(r.value);
+        if (!r.ok) r.error = "non-finite response in " + pj[i].done_file.string();
+      } catch (const std::exception& e) {
+        r.error = pj[i].done_file.string() + ": " + e.what();
+      }
+    }
+    return res;
+  };
+}
+
+namespace {
+
+using lab::BondField;
+using lab::CalibTest;
+
+double now_s() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+// Built-in levels for StalkLab's default stalk (random packing, r = 0.2 mm). The paper's levels (Tables 3 and 6)
+// were chosen for EDEM and its packing; on this stalk they give a bending strength about 2.7 times and a shear
+// force about 10 times the measured ones (docs/validation/edem_crosscheck.md), so the design is centred where
+// this engine meets the targets (found with single runs, see the calibration report). --levels-* take the
+// paper's own tables instead.
+std::vector<lab::Factor> builtin_bending_levels() {
+  return {{"kn", 1.5e11, 2.5e11, 3.5e11}, {"kt", 0.4e11, 0.8e11, 1.2e11}, {"R_B", 0.14e-3, 0.16e-3, 0.18e-3}};
+}
+std::vector<lab::Factor> builtin_shear_levels() {
+  return {{"sigma_max", 0.8e7, 1.2e7, 1.6e7}, {"tau_max", 2.0e6, 4.0e6, 6.0e6}};
+}
+
+BondField field_of_column(const std::string& col, const std::string& file) {
+  auto starts = [&](const char* p) { return col.rfind(p, 0) == 0; };
+  if (starts("kn")) return BondField::kNormalStiffness;
+  if (starts("kt")) return BondField::kShearStiffness;
+  if (starts("Rj") || starts("R_B") || starts("rb")) return BondField::kRadius;
+  if (starts("sigma")) return BondField::kTensileStrength;
+  if (starts("tau")) return BondField::kShearStrength;
+  throw std::runtime_error(file + ": column '" + col +
+                           "' names no bond parameter (valid prefixes: kn, kt, Rj or R_B, sigma, tau; SI units)");
+}
+
+void levels_from_file(const std::string& file, std::vector<lab::Factor>& factors, std::vector<BondField>& fields) {
+  const lab::DesignTable t = lab::read_design_table(file);
+  factors = lab::factors_from_levels_table(t, "code");
+  fields.clear();
+  for (lab::Factor& f : factors) {
+    fields.push_back(field_of_column(f.name, file));
+    f.name = lab::to_string(fields.back());
+  }
+}
+
+std::string design_csv(const lab::DesignStageResult& r) {
+  std::ostringstream os;
+  os << "run";
+  for (const auto& f : r.spec.factors) os << ',' << f.name << "_coded";
+  for (int j = 0; j < static_cast<int>(r.spec.factors.size()); ++j)
+    os << ',' << r.spec.factors[j].name << '_' << lab::unit_of(r.spec.fields[j]);
+  os << ",seed," << r.surface.response_name << ",fitted,residual\n";
+  for (int i = 0; i < r.natural.rows(); ++i) {
+    os << i + 1;
+    for (int j = 0; j < r.natural.cols(); ++j) os << ',' << r.spec.coded(i, j);
+    for (int j = 0; j < r.natural.cols(); ++j) os << ',' << num(r.natural(i, j));
+    os << ',' << r.spec.seeds[i] << ',' << num(r.responses[i].value) << ',' << num(r.surface.fitted[i]) << ','
+       << num(r.surface.residuals[i]) << "\n";
+  }
+  return os.str();
+}
+
+std::string anova_markdown(const lab::ResponseSurface& s) {
+  std::ostringstream os;
+  char b[256];
+  os << "| term | estimate (coded) | std. error | p |\n|---|---|---|---|\n";
+  for (const auto& c : s.coefficients) {
+    std::snprintf(b, sizeof b, "| %s | %.5g | %.3g | %.3g |\n", c.term.c_str(), c.estimate, c.std_error, c.p);
+    os << b;
+  }
+  os << "\n| source | sum of squares | DOF | mean square | F | p |\n|---|---|---|---|---|---|\n";
+  for (const auto& a : s.anova) {
+    std::snprintf(b, sizeof b, "| %s | %.4g | %d | %.4g | %.4g | %.4g |\n", a.source.c_str(), a.sum_sq, a.dof, a.mean_sq,
+                  a.f, a.p);
+    os << b;
+  }
+  std::snprintf(b, sizeof b, "\nR^2 %.4f, adjusted R^2 %.4f, predicted R^2 %.4f, RMSE %.4g\n", s.r2, s.r2_adj,
+                s.r2_pred, s.rmse);
+  os << b;
+  for (const auto& n : s.notes) os << "\nNote: " << n << "\n";
+  return os.str();
+}
+
+// Predicted vs observed, and a map of the surface over its first two factors (coded; the others at the optimum).
+void plot_stage(const fs::path& dir, const lab::DesignStageResult& r, std::vector<std::string>& notes) {
+  const std::string name = r.spec.name;
+  std::string why;
+  std::ostringstream pts;
+  for (int i = 0; i < r.natural.rows(); ++i) pts << r.surface.fitted[i] << ' ' << r.responses[i].value << "\n";
+  const double scale = r.spec.test == CalibTest::kBending ? 1e-6 : 1.0;
+  const char* unit = r.spec.test == CalibTest::kBending ? "sigma_c [MPa]" : "F_max [N]";
+  std::ostringstream g;
+  g << "set title '" << name << " design: observed vs fitted (quadratic surface)'\nset xlabel 'fitted " << unit
+    << "'\nset ylabel 'observed " << unit << "'\nset key top left\nset grid\n$d << EOD\n" << pts.str()
+    << "EOD\nplot $d using ($1*" << scale << "):($2*" << scale << ") with points pt 7 ps 1.3 title 'runs', "
+    << "x with lines dt 2 title 'y = x', " << r.spec.target * scale << " with lines lw 2 title 'target'\n";
+  const fs::path png1 = dir / (name + "_observed_vs_fitted.png");
+  if (!run_gnuplot(g.str(), png1, why)) notes.push_back(png1.string() + ": " + why);
+
+  const int k = r.surface.num_factors();
+  std::ostringstream grid;
+  Eigen::VectorXd x = Eigen::Map<const Eigen::VectorXd>(r.optimum.x.data(), k);
+  for (int a = 0; a <= 40; ++a) {
+    for (int c = 0; c <= 40; ++c) {
+      x[0] = -1.0 + a / 20.0;
+      x[1] = -1.0 + c / 20.0;
+      grid << r.spec.factors[0].to_natural(x[0]) << ' ' << r.spec.factors[1].to_natural(x[1]) << ' '
+           << r.surface.predict(x) * scale << "\n";
+    }
+    grid << "\n";
+  }
+  std::ostringstream h;
+  h << "set title '" << name << ": fitted " << unit << (k > 2 ? " (other factors at the optimum)" : "")
+    << "; white: target'\nset xlabel '" << r.spec.factors[0].name << " [" << lab::unit_of(r.spec.fields[0])
+    << "]'\nset ylabel '" << r.spec.factors[1].name << " [" << lab::unit_of(r.spec.fields[1])
+    << "]'\nset view map\nset pm3d map\nset contour base\nset cntrparam levels discrete " << r.spec.target * scale
+    << "\nunset surface\nset table $cont\n$g << EOD\n" << grid.str() << "EOD\nsplot $g using 1:2:3\nunset table\n"
+    << "set surface\nunset contour\nplot $g using 1:2:3 with image notitle, $cont using 1:2 with lines lw 3 lc "
+       "rgb 'white' title 'target', '-' using 1:2 with points pt 7 ps 2 lc rgb 'red' title 'chosen'\n"
+    << r.optimum_natural[0] << ' ' << r.optimum_natural[1] << "\ne\n";
+  const fs::path png2 = dir / (name + "_surface.png");
+  if (!run_gnuplot(h.str(), png2, why)) notes.push_back(png2.string() + ": " + why);
+}
+
+std::string bond_line(const dem::BondParams& b) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "k_n %.4g N/m^3, k_t %.4g N/m^3, R_B %.4g mm, sigma_max %.4g Pa, tau_max %.4g Pa",
+                b.normal_stiffness, b.shear_stiffness, b.radius * 1e3, b.tensile_strength, b.shear_strength);
+  return buf;
+}
+
+struct SettingResult {
+  bool feedback = true;
+  nlohmann::json json;
+  std::string markdown;
+  dem::BondParams bond;
+  bool passed = false;
+  bool verified_bending = false, verified_shear = false;
+};
+
+SettingResult calibrate_setting(const CalibrateOptions& opt, bool feedback, const lab::StalkParameters& start,
+                                const fs::path& out, const RunProtocolSettings& ps) {
+  SettingResult R;
+  R.feedback = feedback;
+  const std::string tag = feedback ? "feedback_on" : "feedback_off";
+  const fs::path dir = out / tag;
+  ensure_directory(dir);
+  const dem::StalkSpec stalk = start.for_feedback(feedback);
+  const lab::Executor run = make_process_executor(out / "runs", stalk, ps, opt.jobs);
+  std::ostringstream md;
+  md << "## Bond torque feedback " << (feedback ? "on" : "off") << "\n\nStart: " << bond_line(stalk.bond) << "\n\n";
+  std::vector<std::string> plot_notes;
+  dem::BondParams bond = stalk.bond;
+  const bool do_bend = opt.what != "shear", do_shear = opt.what != "bending";
+
+  std::vector<lab::Factor> bf = builtin_bending_levels(), sf = builtin_shear_levels();
+  std::vector<BondField> bfields = {BondField::kNormalStiffness, BondField::kShearStiffness, BondField::kRadius};
+  std::vector<BondField> sfields = {BondField::kTensileStrength, BondField::kShearStrength};
+  if (!opt.levels_bending.empty()) levels_from_file(opt.levels_bending, bf, bfields);
+  if (!opt.levels_shear.empty()) levels_from_file(opt.levels_shear, sf, sfields);
+
+  if (do_bend) {
+    dem::BondParams base = bond;
+    if (do_shear)  // strengths at the shear design's centre, where the shear stage will look
+      for (std::size_t j = 0; j < sf.size(); ++j) lab::set(base, sfields[j], sf[j].centre);
+    lab::DesignStageSpec spec = lab::make_design_stage("bending", CalibTest::kBending, bfields, bf, opt.bending_centre,
+                                                       1000, base, feedback, lab::kPaperBendingStrength);
+    std::printf("\n[%s] bending: Box-Behnken design, %d runs (%d centre runs with their own packings), target "
+                "sigma_c %.3g MPa\n", tag.c_str(), static_cast<int>(spec.coded.rows()), opt.bending_centre,
+                spec.target * 1e-6);
+    std::fflush(stdout);
+    const lab::DesignStageResult r = lab::run_design_stage(spec, run);
+    lab::print_response_surface(std::cout, r.surface);
+    write_file_atomic(dir / "bending_design.csv", design_csv(r));
+    plot_stage(dir, r, plot_notes);
+    R.json["bending_design"] = r.to_json();
+    bond = r.bond;
+    std::printf("[%s] bending optimum (coded %s): %s, predicted %.4g MPa; %s\n", tag.c_str(),
+                nlohmann::json(r.optimum.x).dump().c_str(), bond_line(bond).c_str(), r.optimum.value * 1e-6,
+                r.optimum.note.c_str());
+    md << "### Bending: Box–Behnken design over (k_n, k_t, R_B)\n\n" << r.spec.coded.rows() << " runs, "
+       << opt.bending_centre << " of them at the centre, every run its own packing seed (bending_design.csv). "
+       << "Strengths held at " << bond_line(base) << ".\n\nFitted (coded units): `" << r.surface.equation(4)
+       << "`\n\n" << anova_markdown(r.surface) << "\nSeed scatter at the centre (SD): " << r.seed_sd * 1e-6
+       << " MPa.\n\nOptimum (coded " << nlohmann::json(r.optimum.x).dump() << "): " << bond_line(r.bond)
+       << "; predicted " << r.optimum.value * 1e-6 << " MPa. " << r.optimum.note << "\n\n"
+       << "Uncertainty the seed scatter implies (each factor alone):";
+    for (const auto& p : r.spread) md << " " << p.name << " " << p.value << " +- " << p.sd << ";";
+    md << "\n\n![](" << tag << "/bending_observed_vs_fitted.png) ![](" << tag << "/bending_surface.png)\n\n";
+  }
+  if (do_shear) {
+    lab::DesignStageSpec spec = lab::make_design_stage("shear", CalibTest::kShear, sfields, sf, opt.shear_centre, 2000,
+                                                       bond, feedback, lab::kPaperShearForce);
+    std::printf("\n[%s] shear: 3x3 design, %d runs (%d centre runs), target F_max %.3g N\n", tag.c_str(),
+                static_cast<int>(spec.coded.rows()), opt.shear_centre, spec.target);
+    std::fflush(stdout);
+    const lab::DesignStageResult r = lab::run_design_stage(spec, run);
+    lab::print_response_surface(std::cout, r.surface);
+    write_file_atomic(dir / "shear_design.csv", design_csv(r));
+    plot_stage(dir, r, plot_notes);
+    R.json["shear_design"] = r.to_json();
+    bond = r.bond;
+    std::printf("[%s] shear optimum (coded %s): %s, predicted %.4g N; %s\n", tag.c_str(),
+                nlohmann::json(r.optimum.x).dump().c_str(), bond_line(bond).c_str(), r.optimum.value,
+                r.optimum.note.c_str());
+    md << "### Shear: 3x3 design over (sigma_max, tau_max)\n\n" << r.spec.coded.rows() << " runs, " << opt.shear_centre
+       << " at the centre (shear_design.csv), stiffness from the stage before.\n\nFitted (coded units): `"
+       << r.surface.equation(4) << "`\n\n" << anova_markdown(r.surface) << "\nSeed scatter at the centre (SD): "
+       << r.seed_sd << " N.\n\nOptimum (coded " << nlohmann::json(r.optimum.x).dump() << "): " << bond_line(r.bond)
+       << "; predicted " << r.optimum.value << " N. " << r.optimum.note << "\n\nUncertainty the seed scatter implies:";
+    for (const auto& p : r.spread) md << " " << p.name << " " << p.value << " +- " << p.sd << ";";
+    md << "\n\n![](" << tag << "/shear_observed_vs_fitted.png) ![](" << tag << "/shear_surface.png)\n\n";
+  }
+  if (do_bend && do_shear && opt.max_evaluations == 0) {
+    md << "### Direct search\n\nSkipped (--max-evaluations 0): the verification below is of the response surfaces' "
+          "answer.\n\n";
+  }
+  if (do_bend && do_shear && opt.max_evaluations > 0) {
+    lab::DirectStageSpec d;
+    d.start = bond;
+    d.variables = {{"stiffness (k_n, k_t)", {BondField::kNormalStiffness, BondField::kShearStiffness}, 0.6, 1.6},
+                   {"strength (sigma_max, tau_max)", {BondField::kTensileStrength, BondField::kShearStrength}, 0.6, 1.6}};
+    d.targets = {{CalibTest::kBending, lab::kPaperBendingStrength, 0.02}, {CalibTest::kShear, lab::kPaperShearForce, 0.03}};
+    for (int s = 0; s < opt.direct_seeds; ++s) d.seeds.push_back(3000 + static_cast<std::uint64_t>(s));
+    d.torque_feedback = feedback;
+    d.max_evaluations = opt.max_evaluations;
+    std::printf("\n[%s] direct search on the simulator (NLopt BOBYQA, both targets, %d packings per evaluation, at "
+                "most %d evaluations)\n", tag.c_str(), opt.direct_seeds, opt.max_evaluations);
+    std::fflush(stdout);
+    const lab::DirectStageResult r = lab::run_direct_stage(d, run);
+    R.json["direct"] = r.to_json();
+    bond = r.bond;
+    md << "### Direct search on the simulator, both targets at once\n\nNLopt BOBYQA over log multipliers of the "
+          "stiffness pair (k_n, k_t) and the strength pair (sigma_max, tau_max), from the surfaces' answer; each "
+          "evaluation averages "
+       << opt.direct_seeds << " packings; status " << r.status << ".\n\n| evaluation | stiffness x | strength x | "
+                              "sigma_c [MPa] | F_max [N] | objective |\n|---|---|---|---|---|---|\n";
+    for (std::size_t i = 0; i < r.history.size(); ++i) {
+      const auto& e = r.history[i];
+      char b[200];
+      std::snprintf(b, sizeof b, "| %zu%s | %.4f | %.4f | %.4g +- %.2g | %.4g +- %.2g | %.3g |\n", i + 1,
+                    i == r.best ? " (best)" : "", e.multipliers[0], e.multipliers[1], e.means[0] * 1e-6, e.sds[0] * 1e-6,
+                    e.means[1], e.sds[1], e.objective);
+      md << b;
+      std::printf("  evaluation %zu: stiffness x%.4f strength x%.4f -> sigma_c %.4g MPa, F_max %.4g N (objective %.3g)\n",
+                  i + 1, e.multipliers[0], e.multipliers[1], e.means[0] * 1e-6, e.means[1], e.objective);
+    }
+    md << "\nResult: " << bond_line(r.bond) << ". Multiplier uncertainty from the seed scatter of the means:";
+    for (const auto& p : r.spread) md << " " << p.name << " " << p.value << " +- " << p.sd << ";";
+    md << "\n\n";
+  }
+
+  // Verification with packings not used above.
+  std::vector<std::uint64_t> vseeds;
+  for (int s = 0; s < opt.verify_seeds; ++s) vseeds.push_back(1 + static_cast<std::uint64_t>(s));
+  md << "### Verification\n\nThe simulator at the result, packing seeds 1.." << opt.verify_seeds
+     << " (not used above): " << bond_line(bond) << "\n\n| test | mean | SD | target | error | tolerance | passed |\n"
+     << "|---|---|---|---|---|---|---|\n";
+  R.passed = true;
+  for (CalibTest t : {CalibTest::kBending, CalibTest::kShear}) {
+    if ((t == CalibTest::kBending && !do_bend) || (t == CalibTest::kShear && !do_shear)) continue;
+    const double target = t == CalibTest::kBending ? lab::kPaperBendingStrength : lab::kPaperShearForce;
+    const double tol = t == CalibTest::kBending ? 0.02 : 0.03;
+    std::printf("\n[%s] verification, %s, %d packings\n", tag.c_str(), lab::to_string(t), opt.verify_seeds);
+    std::fflush(stdout);
+    const lab::VerificationResult v = lab::verify(t, bond, feedback, vseeds, target, tol, run);
+    R.json[std::string("verification_") + lab::to_string(t)] = v.to_json();
+    const double sc = t == CalibTest::kBending ? 1e-6 : 1.0;
+    const char* u = t == CalibTest::kBending ? "MPa" : "N";
+    std::printf("[%s] %s: mean %.4g %s (SD %.3g over %d packings), target %.4g %s: error %+.2f %% (tolerance %.0f %%) %s\n",
+                tag.c_str(), lab::to_string(t), v.mean * sc, u, v.sd * sc, opt.verify_seeds, target * sc, u,
+                100 * v.relative_error, 100 * tol, v.passed ? "PASSED" : "FAILED");
+    char b[240];
+    std::snprintf(b, sizeof b, "| %s | %.4g %s | %.3g | %.4g | %+.2f %% | %.0f %% | %s |\n", lab::to_string(t), v.mean * sc, u,
+                  v.sd * sc, target * sc, 100 * v.relative_error, 100 * tol, v.passed ? "yes" : "**no**");
+    md << b;
+    R.passed = R.passed && v.passed;
+    (t == CalibTest::kBending ? R.verified_bending : R.verified_shear) = v.passed;
+  }
+  if (opt.check_rate) {
+    md << "\nLoading-rate check (seed 1, half the loading speed):";
+    RunProtocolSettings half = ps;
+    half.probe_speed *= 0.5;
+    half.blade_speed *= 0.5;
+    const lab::Executor slow = make_process_executor(out / "runs", stalk, half, opt.jobs);
+    std::vector<lab::RunRequest> req;
+    if (do_bend) req.push_back({CalibTest::kBending, bond, 1, feedback});
+    if (do_shear) req.push_back({CalibTest::kShear, bond, 1, feedback});
+    std::printf("\n[%s] rate check: seed 1 at half the loading speed\n", tag.c_str());
+    const std::vector<lab::RunRequest> fast_req = req;
+    const auto fast = run(fast_req);
+    const auto res = slow(req);
+    for (std::size_t i = 0; i < req.size(); ++i) {
+      if (!res[i].ok || !fast[i].ok) {
+        md << " " << lab::to_string(req[i].test) << ": failed (" << res[i].error << ");";
+        continue;
+      }
+      const double ch = res[i].value / fast[i].value - 1.0;
+      R.json[std::string("rate_check_") + lab::to_string(req[i].test)] = {{"full_speed", fast[i].value},
+                                                                           {"half_speed", res[i].value},
+                                                                           {"relative_change", ch}};
+      std::printf("[%s] %s: %+.2f %% at half speed\n", tag.c_str(), lab::to_string(req[i].test), 100 * ch);
+      char b[160];
+      std::snprintf(b, sizeof b, " %s %+.2f %%;", lab::to_string(req[i].test), 100 * ch);
+      md << b;
+    }
+    md << "\n";
+  }
+  for (const std::string& n : plot_notes) md << "\nPlot not drawn: " << n << "\n";
+  R.bond = bond;
+  R.markdown = md.str();
+  R.json["bond"] = {{"kn_N_per_m3", bond.normal_stiffness}, {"kt_N_per_m3", bond.shear_stiffness},
+                    {"sigma_max_Pa", bond.tensile_strength}, {"tau_max_Pa", bond.shear_strength}, {"R_B_m", bond.radius}};
+  R.json["passed"] = R.passed;
+  return R;
+}
+
+}  // namespace
+
+int run_calibrate_command(const CalibrateOptions& opt) {
+  if (opt.what != "bending" && opt.what != "shear" && opt.what != "all")
+    throw std::invalid_argument("calibrate: '" + opt.what + "' (valid: bending, shear, all)");
+  const double t0 = now_s();
+  const fs::path out = opt.out;
+  ensure_directory(out);
+  lab::StalkParameters start = lab::default_stalk_parameters();
+  // Packing scatter is part of the method (centre repeats, verification over seeds): a lattice has none.
+  const bool was_fcc = start.spec.packing == dem::Packing::kFcc;
+  if (was_fcc) start.spec.packing = dem::Packing::kRandomDense;
+  // The runs' other stalk fields come from a copy of the starting parameters, so that writing the new default
+  // file at the end does not change what finished runs meant.
+  RunProtocolSettings ps = opt.protocol;
+  if (ps.stalk_file.empty()) {
+    ps.stalk_file = (out / "start_stalk.toml").string();
+    write_file_atomic(ps.stalk_file, to_stalk_toml(start, "the stalk parameters the calibration started from (" +
+                                                              start.source + ")"));
+  }
+  if (was_fcc) std::printf("calibrate: the starting stalk is an FCC lattice, which has no packing scatter; calibrating on "
+                           "random packings (the written file says packing = \"random\")\n");
+  std::printf("calibrate %s: starting from %s; runs in %s (%d at a time, one thread each; finished runs are reused)\n",
+              opt.what.c_str(), start.source.c_str(), (out / "runs").string().c_str(), opt.jobs);
+  nlohmann::json all;
+  all["what"] = opt.what;
+  all["start"] = start.source;
+  std::ostringstream md;
+  md << "# StalkLab calibration (" << opt.what << ")\n\nTargets: bending strength 6.75 MPa within 2 %, maximum shear "
+        "force 8.62 N within 3 % (paper Table 1 and its shear tests). Bending at "
+     << ps.probe_speed << " m/s, shear at " << ps.blade_speed << " m/s. Start: " << start.source << ".\n\n";
+  lab::StalkParameters result = start;
+  bool passed = true;
+  std::string verification_text;
+  for (bool fb : opt.feedback) {
+    const SettingResult r = calibrate_setting(opt, fb, start, out, ps);
+    all[fb ? "feedback_on" : "feedback_off"] = r.json;
+    for (const char* t : {"bending", "shear"}) {
+      const std::string key = std::string("verification_") + t;
+      if (!r.json.contains(key)) continue;
+      const nlohmann::json& v = r.json[key];
+      char b[200];
+      std::snprintf(b, sizeof b, "%sfeedback %s %s %+.1f %% (SD %.1f %% over %zu packings)",
+                    verification_text.empty() ? "" : "; ", fb ? "on" : "off", t,
+                    100 * v["relative_error"].get<double>(), 100 * v["sd"].get<double>() / v["target"].get<double>(),
+                    v["values"].size());
+      verification_text += b;
+    }
+    md << r.markdown << "\n";
+    passed = passed && r.passed;
+    if (fb) {
+      result.spec.bond = r.bond;
+    } else {
+      result.bond_feedback_off = r.bond;
+    }
+  }
+  const double wall = now_s() - t0;
+  all["wall_s"] = wall;
+  all["passed"] = passed;
+  md << "Total wall time of this invocation: " << format_duration(wall)
+     << " (finished runs reused from earlier invocations are not counted).\n";
+  const fs::path target_file = opt.write_file.empty() ? lab::default_stalk_file() : fs::path(opt.write_file);
+  if ((passed || opt.write_unverified) && opt.write) {
+    result.source = target_file.string();
+    result.provenance = {{"method", "stalklab calibrate " + opt.what},
+                         {"report", (out / "report.md").string()},
+                         {"verified", passed ? "yes" : "no"},
+                         {"verification", verification_text},
+                         {"version", STALKLAB_VERSION}};
+    write_file_atomic(target_file, to_stalk_toml(result, "StalkLab stalk parameters, written by `stalklab calibrate " +
+                                                             opt.what + "` (see its report).\nThe default stalk of every "
+                                                             "protocol uses this file."));
+    md << "\nWrote the " << (passed ? "verified" : "UNVERIFIED (--write-unverified)") << " parameters to "
+       << target_file.string() << ".\n";
+    all["written"] = target_file.string();
+  } else {
+    md << "\n" << (passed ? "Not written (--no-write)." : "Verification failed: the parameter file was not changed.")
+       << "\n";
+  }
+  write_file_atomic(out / "calibration.json", all.dump(1) + "\n");
+  write_file_atomic(out / "report.md", md.str());
+  std::printf("\ncalibration %s in %s; wrote %s and %s%s\n", passed ? "verified" : "NOT verified",
+              format_duration(wall).c_str(), (out / "report.md").string().c_str(),
+              (out / "calibration.json").string().c_str(),
+              all.contains("written") ? (", and the parameters to " + target_file.string()).c_str() : "");
+  return passed ? 0 : 3;
+}
+
+int run_validate_command(const ValidateOptions& opt) {
+  const fs::path out = opt.out;
+  ensure_directory(out);
+  const lab::StalkParameters p = opt.stalk_file.empty() ? lab::default_stalk_parameters() : lab::load_stalk_toml(opt.stalk_file);
+  const dem::StalkSpec stalk = p.for_feedback(opt.torque_feedback);
+  RunProtocolSettings ps = opt.protocol;
+  if (ps.stalk_file.empty() && !opt.stalk_file.empty()) ps.stalk_file = opt.stalk_file;
+  if (!opt.json_only) {
+    std::printf("validate: %s, bond torque feedback %s, %d packings, runs in %s\n", p.source.c_str(),
+                opt.torque_feedback ? "on" : "off", opt.seeds, (out / "runs").string().c_str());
+    std::fflush(stdout);
+  }
+  const lab::Executor run = make_process_executor(out / "runs", stalk, ps, opt.jobs);
+  std::vector<lab::RunRequest> req;
+  for (CalibTest t : {CalibTest::kBending, CalibTest::kShear})
+    for (int s = 1; s <= opt.seeds; ++s) req.push_back({t, stalk.bond, static_cast<std::uint64_t>(s), opt.torque_feedback});
+  const std::vector<lab::RunResponse> res = run(req);
+  std::vector<double> bend, shear;
+  std::string errors;
+  for (std::size_t i = 0; i < req.size(); ++i) {
+    if (!res[i].ok) {
+      errors += "  " + std::string(lab::to_string(req[i].test)) + " seed " + std::to_string(req[i].seed) + ": " +
+                res[i].error + "\n";
+      continue;
+    }
+    (req[i].test == CalibTest::kBending ? bend : shear).push_back(res[i].value);
+  }
+  if (!errors.empty()) throw std::runtime_error("validate: runs failed:\n" + errors);
+  double bm, bs, sm, ss;
+  lab::mean_sd(bend, bm, bs);
+  lab::mean_sd(shear, sm, ss);
+  nlohmann::ordered_json j;
+  j["sigma_c_Pa"] = bm;
+  j["sigma_c_sd_Pa"] = bs;
+  j["F_shear_max_N"] = sm;
+  j["F_shear_max_sd_N"] = ss;
+  j["sigma_c_target_Pa"] = lab::kPaperBendingStrength;
+  j["F_shear_max_target_N"] = lab::kPaperShearForce;
+  j["sigma_c_relative_error"] = bm / lab::kPaperBendingStrength - 1.0;
+  j["F_shear_max_relative_error"] = sm / lab::kPaperShearForce - 1.0;
+  j["sigma_c_values_Pa"] = bend;
+  j["F_shear_max_values_N"] = shear;
+  j["seeds"] = opt.seeds;
+  j["bond_torque_feedback"] = opt.torque_feedback;
+  j["stalk_parameters"] = p.source;
+  j["calibration_verified"] = p.provenance.count("verified") ? nlohmann::json(p.provenance.at("verified") == "yes")
+                                                             : nlohmann::json(nullptr);
+  j["probe_speed_m_per_s"] = ps.probe_speed;
+  j["blade_speed_m_per_s"] = ps.blade_speed;
+  j["version"] = STALKLAB_VERSION;
+  const std::string text = j.dump(1);
+  write_file_atomic(out / "validate.json", text + "\n");
+  std::printf("%s\n", text.c_str());
+  if (!opt.json_only) std::printf("wrote %s\n", (out / "validate.json").string().c_str());
+  return 0;
+}
+
+}  // namespace stalklab::app

@@ -1,0 +1,49 @@
+// Runs many `stalklab` invocations as separate processes, N at a time (calibration designs, validation, sweeps).
+//
+// Each job is a command line of this executable and a folder. A job is done when its `done_file` exists (the
+// child writes it atomically as its last output, e.g. a protocol's summary.json), so a pool that is
+// interrupted (Ctrl-C, a killed machine) and started again skips the finished jobs and reruns only the others.
+// A child's stdout and stderr go to FOLDER/log.txt; a child that fails (non-zero exit, a signal, no done file)
+// is reported with its exit status and the end of its log, and does not stop the other jobs.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace stalklab::app {
+
+struct PoolJob {
+  std::string label;                  // for progress lines
+  std::vector<std::string> args;      // arguments after the executable name
+  std::filesystem::path folder;       // created; holds log.txt
+  std::filesystem::path done_file;    // exists once the job has finished
+};
+
+struct PoolOutcome {
+  bool ok = false;
+  bool cached = false;                // done before this pool started
+  int exit_status = 0;                // exit code, or 128 + signal
+  double wall_s = 0.0;
+  std::string error;                  // when !ok: what happened and the log's last lines
+};
+
+struct PoolOptions {
+  int jobs = 2;                       // processes at a time (>= 1)
+  std::filesystem::path executable;   // empty: this program (/proc/self/exe)
+  bool quiet = false;                 // no progress lines (they go to stderr)
+  // Called in the parent as each job ends (index into the job list).
+  std::function<void(std::size_t, const PoolOutcome&)> on_done;
+};
+
+// The running executable: /proc/self/exe (the same program even if its file has been rebuilt meanwhile).
+std::filesystem::path self_executable();
+
+// Runs the jobs that are not done yet; returns one outcome per job (in job order).
+std::vector<PoolOutcome> run_pool(const std::vector<PoolJob>& jobs, const PoolOptions& options = {});
+
+// A stable 16-hex-digit key of a job's arguments (FNV-1a), for folder names that make reruns find their results.
+std::string job_key(const std::vector<std::string>& args);
+
+}  // namespace stalklab::app

@@ -1,0 +1,172 @@
+// Calibration of the stalk's bond parameters against the paper's measurements, with StalkLab's own engine.
+//
+// The paper's method (its section 2.4), rerun: a Box–Behnken design on three-point bending over (k_n, k_t, R_B),
+// a 3x3 design on shear over (sigma_max, tau_max), quadratic response surfaces, and the factor settings that
+// minimise the relative error to the measured bending strength (6.75 MPa) and maximum shear force (8.62 N).
+// StalkLab adds what the paper lacks:
+//   - every run builds its own random packing (its own seed), and the centre point is repeated with different
+//     seeds, so the residual holds the packing scatter and the lack-of-fit test has pure error to compare with;
+//   - the two stages interact (weaker bonds also make the stalk fail earlier in bending), so a direct bounded
+//     derivative-free search on the simulator itself (NLopt BOBYQA, lab/optimize.h) solves both targets at once,
+//     starting from the surfaces' answer; each of its evaluations averages several packing seeds;
+//   - the uncertainty of each parameter that the packing scatter implies;
+//   - verification: the simulator rerun at the result with packing seeds not used before.
+//
+// This file is the method; it runs simulations through an Executor, so that tests drive it with synthetic
+// responses and `stalklab calibrate` with separate processes (apps/cmd_calibrate.cpp).
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include "dem/model.h"
+#include "lab/doe.h"
+#include "lab/optimize.h"
+#include "lab/rsm.h"
+
+namespace stalklab::lab {
+
+enum class CalibTest { kBending, kShear };
+const char* to_string(CalibTest t);
+
+// A bond parameter that a factor sets.
+enum class BondField { kNormalStiffness, kShearStiffness, kRadius, kTensileStrength, kShearStrength };
+const char* to_string(BondField f);      // "kn", "kt", "R_B", "sigma_max", "tau_max"
+const char* unit_of(BondField f);        // "N/m^3", "m", "Pa"
+double get(const dem::BondParams& b, BondField f);
+void set(dem::BondParams& b, BondField f, double value);
+
+// One simulator run a stage asks for.
+struct RunRequest {
+  CalibTest test = CalibTest::kBending;
+  dem::BondParams bond;
+  std::uint64_t seed = 1;                // packing seed
+  bool torque_feedback = true;
+};
+
+struct RunResponse {
+  bool ok = false;
+  double value = 0.0;                    // bending: sigma_c [Pa]; shear: F_max [N]
+  std::string error;                     // when !ok
+  nlohmann::json summary;                // the run's summary.json (may be empty)
+};
+
+// Runs a batch (in parallel where it can) and returns one response per request, in order.
+using Executor = std::function<std::vector<RunResponse>(const std::vector<RunRequest>&)>;
+
+// A stage's runs did not all succeed: the fit is not made on the rest (the failed runs are listed).
+class CalibrationError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// ---- response-surface stage ----
+struct DesignStageSpec {
+  std::string name;                      // "bending" or "shear"
+  CalibTest test = CalibTest::kBending;
+  std::vector<BondField> fields;         // one per factor
+  std::vector<Factor> factors;           // natural units (SI)
+  Eigen::MatrixXd coded;                 // the design, coded units (rows = runs)
+  std::vector<std::uint64_t> seeds;      // packing seed of each run (centre repeats differ)
+  dem::BondParams base;                  // the other bond parameters
+  bool torque_feedback = true;
+  double target = 0.0;                   // sigma_c [Pa] or F_max [N]
+  ModelKind model = ModelKind::kQuadratic;
+};
+
+// A Box–Behnken design (k = 3) or a 3^k full factorial (k = 2), with `n_centre` centre runs in all, and a
+// distinct packing seed for every run (first_seed, first_seed + 1, ...).
+DesignStageSpec make_design_stage(std::string name, CalibTest test, std::vector<BondField> fields,
+                                  std::vector<Factor> factors, int n_centre, std::uint64_t first_seed,
+                                  const dem::BondParams& base, bool torque_feedback, double target);
+
+struct ParameterSpread {
+  std::string name;                      // factor name
+  double value = 0.0;                    // natural units
+  double sd = 0.0;                       // 1-sigma that the seed scatter implies (this factor alone)
+};
+
+struct DesignStageResult {
+  DesignStageSpec spec;
+  Eigen::MatrixXd natural;               // the design in natural units
+  std::vector<RunResponse> responses;
+  ResponseSurface surface;               // in coded units
+  TargetSearchResult optimum;            // coded
+  std::vector<double> optimum_natural;
+  dem::BondParams bond;                  // base with the optimum's factors
+  double seed_sd = 0.0;                  // SD of the centre repeats (pure error), response units
+  std::vector<ParameterSpread> spread;   // per factor: seed_sd / |d response / d factor| at the optimum
+  nlohmann::json to_json() const;
+};
+
+// Runs the design through `run`, fits, and finds the setting that meets the target. Throws CalibrationError
+// naming the failed runs when any run fails (the others stay wherever the executor keeps them).
+DesignStageResult run_design_stage(const DesignStageSpec& spec, const Executor& run);
+
+// ---- direct stage: both targets at once on the simulator ----
+struct DirectVariable {
+  std::string name;                      // e.g. "stiffness", "strength"
+  std::vector<BondField> fields;         // multiplied together (their ratios stay)
+  double lower = 0.5, upper = 2.0;       // bounds of the multiplier
+};
+
+struct DirectTarget {
+  CalibTest test = CalibTest::kBending;
+  double target = 0.0;
+  double tolerance = 0.02;               // relative; the search stops once every target is within half of it
+};
+
+struct DirectStageSpec {
+  dem::BondParams start;                 // multipliers are relative to this
+  std::vector<DirectVariable> variables;
+  std::vector<DirectTarget> targets;
+  std::vector<std::uint64_t> seeds;      // each evaluation averages these packings (common to all evaluations)
+  bool torque_feedback = true;
+  int max_evaluations = 12;
+  double initial_step = 0.15;            // fraction of each log-multiplier range
+};
+
+struct DirectEvaluation {
+  std::vector<double> multipliers;
+  std::vector<double> means;             // per target, mean over seeds
+  std::vector<double> sds;               // per target, SD over seeds
+  double objective = 0.0;                // sum of squared relative errors
+};
+
+struct DirectStageResult {
+  DirectStageSpec spec;
+  std::vector<DirectEvaluation> history;
+  std::size_t best = 0;                  // index into history
+  dem::BondParams bond;                  // at the best point
+  std::vector<ParameterSpread> spread;   // per variable: from the local Jacobian and the seed SD of the mean
+  std::string status;                    // NLopt's
+  nlohmann::json to_json() const;
+};
+
+DirectStageResult run_direct_stage(const DirectStageSpec& spec, const Executor& run);
+
+// ---- verification ----
+struct VerificationResult {
+  CalibTest test = CalibTest::kBending;
+  double target = 0.0, tolerance = 0.0;
+  std::vector<std::uint64_t> seeds;
+  std::vector<double> values;
+  double mean = 0.0, sd = 0.0, relative_error = 0.0;
+  bool passed = false;
+  nlohmann::json to_json() const;
+};
+
+VerificationResult verify(CalibTest test, const dem::BondParams& bond, bool torque_feedback,
+                          const std::vector<std::uint64_t>& seeds, double target, double tolerance,
+                          const Executor& run);
+
+// Mean and sample standard deviation (0 for fewer than two values).
+void mean_sd(const std::vector<double>& v, double& mean, double& sd);
+
+}  // namespace stalklab::lab

@@ -1,0 +1,258 @@
+#include "lab/stalk_params.h"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <mutex>
+#include <sstream>
+#include <vector>
+
+#include <toml++/toml.h>
+
+namespace stalklab::lab {
+namespace fs = std::filesystem;
+
+namespace {
+
+struct NumberKey {
+  const char* key;
+  double scale;      // file value * scale = SI
+  const char* valid; // for messages
+  double min_value;  // exclusive lower bound (SI)
+};
+
+std::string join_keys(const std::vector<std::string>& keys) {
+  std::string out;
+  for (std::size_t i = 0; i < keys.size(); ++i) out += (i ? ", " : "") + keys[i];
+  return out;
+}
+
+class TableReader {
+ public:
+  TableReader(const toml::table& t, std::string source, std::string path)
+      : t_(t), source_(std::move(source)), path_(std::move(path)) {}
+
+  [[noreturn]] void fail(const std::string& key, const std::string& message) const {
+    std::string text = source_ + ":" + path_ + (key.empty() ? "" : "." + key) + ": " + message;
+    const toml::node* n = key.empty() ? nullptr : t_.get(key);
+    if (n && n->source().begin.line > 0) text += " (line " + std::to_string(n->source().begin.line) + ")";
+    throw StalkParamsError(text);
+  }
+
+  void only(const std::vector<std::string>& valid) const {
+    for (auto&& [k, n] : t_) {
+      const std::string name(k.str());
+      bool ok = false;
+      for (const std::string& v : valid) ok = ok || v == name;
+      if (!ok) fail(name, "unknown key '" + name + "' (valid: " + join_keys(valid) + ")");
+    }
+  }
+
+  void number(const NumberKey& spec, double& out) const {
+    const toml::node* n = t_.get(spec.key);
+    if (!n) return;
+    if (!n->is_number()) fail(spec.key, std::string("expected a number (") + spec.valid + ")");
+    const double v = *n->value<double>() * spec.scale;
+    if (!std::isfinite(v) || !(v > spec.min_value)) {
+      std::ostringstream os;
+      os << *n->value<double>() << " is out of range (valid: " << spec.valid << ")";
+      fail(spec.key, os.str());
+    }
+    out = v;
+  }
+
+  void string(const char* key, const std::vector<std::string>& allowed, std::string& out) const {
+    const toml::node* n = t_.get(key);
+    if (!n) return;
+    if (!n->is_string()) fail(key, "expected a string (one of " + join_keys(allowed) + ")");
+    const std::string s = *n->value<std::string>();
+    bool ok = false;
+    for (const std::string& a : allowed) ok = ok || a == s;
+    if (!ok) fail(key, "'" + s + "' is not valid (valid: " + join_keys(allowed) + ")");
+    out = s;
+  }
+
+  void integer(const char* key, std::uint64_t& out) const {
+    const toml::node* n = t_.get(key);
+    if (!n) return;
+    if (!n->is_integer() || n->as_integer()->get() < 0) fail(key, "expected an integer >= 0");
+    out = static_cast<std::uint64_t>(n->as_integer()->get());
+  }
+
+ private:
+  const toml::table& t_;
+  std::string source_, path_;
+};
+
+const NumberKey kBondKeys[] = {
+    {"normal_stiffness_N_per_m3", 1.0, "> 0 N/m^3", 0.0},
+    {"shear_stiffness_N_per_m3", 1.0, ">= 0 N/m^3", -1e-300},
+    {"tensile_strength_Pa", 1.0, "> 0 Pa", 0.0},
+    {"shear_strength_Pa", 1.0, "> 0 Pa", 0.0},
+    {"radius_mm", 1e-3, "> 0 mm", 0.0},
+};
+
+void read_bond(const TableReader& r, dem::BondParams& b) {
+  std::vector<std::string> valid;
+  for (const NumberKey& k : kBondKeys) valid.emplace_back(k.key);
+  r.only(valid);
+  double* fields[] = {&b.normal_stiffness, &b.shear_stiffness, &b.tensile_strength, &b.shear_strength, &b.radius};
+  for (int i = 0; i < 5; ++i) r.number(kBondKeys[i], *fields[i]);
+  if (b.shear_stiffness < 0.0) b.shear_stiffness = 0.0;
+  b.radius_scale = 0.0;  // the file gives R_B in absolute terms
+}
+
+std::string full(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  std::string s = buf;
+  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";  // a TOML float, not an integer
+  return s;
+}
+
+void write_bond(std::ostringstream& os, const dem::BondParams& b) {
+  os << "normal_stiffness_N_per_m3 = " << full(b.normal_stiffness) << "\n"
+     << "shear_stiffness_N_per_m3 = " << full(b.shear_stiffness) << "\n"
+     << "tensile_strength_Pa = " << full(b.tensile_strength) << "\n"
+     << "shear_strength_Pa = " << full(b.shear_strength) << "\n"
+     << "radius_mm = " << full(b.radius * 1e3) << "\n";
+}
+
+std::string toml_string(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    if (c == '\n') {
+      out += "\\n";
+      continue;
+    }
+    out += c;
+  }
+  return out + "\"";
+}
+
+}  // namespace
+
+dem::StalkSpec StalkParameters::for_feedback(bool torque_feedback) const {
+  dem::StalkSpec s = spec;
+  if (!torque_feedback && bond_feedback_off) s.bond = *bond_feedback_off;
+  return s;
+}
+
+StalkParameters parse_stalk_toml(std::string_view text, const std::string& source_name, const StalkParameters& base) {
+  toml::table root;
+  try {
+    root = toml::parse(text, source_name);
+  } catch (const toml::parse_error& e) {
+    throw StalkParamsError(source_name + ":" + std::to_string(e.source().begin.line) + ": " +
+                           std::string(e.description()));
+  }
+  StalkParameters p = base;
+  p.source = source_name;
+  p.provenance.clear();
+  TableReader top(root, source_name, "(top level)");
+  top.only({"stalk", "bond", "bond_feedback_off", "calibration"});
+  auto table = [&](const char* key) -> const toml::table* {
+    const toml::node* n = root.get(key);
+    if (n && !n->is_table()) top.fail(key, "expected a table [" + std::string(key) + "]");
+    return n ? n->as_table() : nullptr;
+  };
+  if (const toml::table* t = table("stalk")) {
+    TableReader r(*t, source_name, "stalk");
+    r.only({"diameter_mm", "length_mm", "particle_radius_mm", "packing", "seed", "radius_spread", "solid_fraction"});
+    r.number({"diameter_mm", 1e-3, "> 0 mm", 0.0}, p.spec.diameter);
+    r.number({"length_mm", 1e-3, "> 0 mm", 0.0}, p.spec.length);
+    r.number({"particle_radius_mm", 1e-3, "> 0 mm", 0.0}, p.spec.particle_radius);
+    std::string packing = p.spec.packing == dem::Packing::kFcc ? "fcc" : "random";
+    r.string("packing", {"fcc", "random"}, packing);
+    p.spec.packing = packing == "fcc" ? dem::Packing::kFcc : dem::Packing::kRandomDense;
+    r.integer("seed", p.spec.seed);
+    r.number({"radius_spread", 1.0, "0 <= spread < 0.5", -1e-300}, p.spec.radius_spread);
+    r.number({"solid_fraction", 1.0, "0.2 < phi <= 0.64", 0.2}, p.spec.solid_fraction);
+    if (p.spec.radius_spread < 0.0) p.spec.radius_spread = 0.0;
+  }
+  if (const toml::table* t = table("bond")) read_bond(TableReader(*t, source_name, "bond"), p.spec.bond);
+  if (const toml::table* t = table("bond_feedback_off")) {
+    dem::BondParams off = p.spec.bond;
+    read_bond(TableReader(*t, source_name, "bond_feedback_off"), off);
+    p.bond_feedback_off = off;
+  }
+  if (const toml::table* t = table("calibration")) {
+    for (auto&& [k, n] : *t) {
+      std::ostringstream os;
+      if (n.is_string()) os << *n.value<std::string>();
+      else if (n.is_number()) os << *n.value<double>();
+      else if (n.is_boolean()) os << (*n.value<bool>() ? "true" : "false");
+      else continue;
+      p.provenance[std::string(k.str())] = os.str();
+    }
+  }
+  try {
+    p.spec.validate();
+    if (p.bond_feedback_off) p.bond_feedback_off->validate();
+  } catch (const std::invalid_argument& e) {
+    throw StalkParamsError(source_name + ": " + e.what());
+  }
+  return p;
+}
+
+StalkParameters load_stalk_toml(const fs::path& path, const StalkParameters& base) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw StalkParamsError(path.string() + ": cannot read the stalk parameter file");
+  std::ostringstream os;
+  os << in.rdbuf();
+  return parse_stalk_toml(os.str(), path.string(), base);
+}
+
+std::string to_stalk_toml(const StalkParameters& p, const std::string& header_comment) {
+  std::ostringstream os;
+  std::istringstream lines(header_comment);
+  for (std::string line; std::getline(lines, line);) os << "# " << line << "\n";
+  const dem::StalkSpec& s = p.spec;
+  os << "\n[stalk]\n"
+     << "diameter_mm = " << full(s.diameter * 1e3) << "\n"
+     << "length_mm = " << full(s.length * 1e3) << "\n"
+     << "particle_radius_mm = " << full(s.particle_radius * 1e3) << "\n"
+     << "packing = \"" << (s.packing == dem::Packing::kFcc ? "fcc" : "random") << "\"\n"
+     << "seed = " << s.seed << "\n"
+     << "radius_spread = " << full(s.radius_spread) << "\n"
+     << "solid_fraction = " << full(s.solid_fraction) << "\n";
+  os << "\n[bond]  # bond torque feedback on\n";
+  write_bond(os, s.bond);
+  if (p.bond_feedback_off) {
+    os << "\n[bond_feedback_off]\n";
+    write_bond(os, *p.bond_feedback_off);
+  }
+  if (!p.provenance.empty()) {
+    os << "\n[calibration]\n";
+    for (const auto& [k, v] : p.provenance) os << k << " = " << toml_string(v) << "\n";
+  }
+  return os.str();
+}
+
+fs::path default_stalk_file() {
+  if (const char* env = std::getenv("STALKLAB_STALK"); env && *env) return fs::path(env);
+  return fs::path(STALKLAB_SOURCE_DIR) / "calibration" / "stalk.toml";
+}
+
+const StalkParameters& default_stalk_parameters() {
+  static std::once_flag once;
+  static StalkParameters params;
+  std::call_once(once, [] {
+    const fs::path file = default_stalk_file();
+    const bool from_env = std::getenv("STALKLAB_STALK") && *std::getenv("STALKLAB_STALK");
+    std::error_code ec;
+    if (fs::exists(file, ec) || from_env) {
+      params = load_stalk_toml(file);
+    } else {
+      params = StalkParameters{};
+      params.source = "built-in (paper's EDEM bond set; " + file.string() + " not found)";
+    }
+  });
+  return params;
+}
+
+dem::StalkSpec default_stalk(bool torque_feedback) { return default_stalk_parameters().for_feedback(torque_feedback); }
+
+}  // namespace stalklab::lab

@@ -1,0 +1,255 @@
+// The calibration method (lab/calibration.h) driven by synthetic simulators with known answers, and the stalk
+// parameter file (lab/stalk_params.h).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <string>
+
+#include "lab/calibration.h"
+#include "lab/stalk_params.h"
+
+namespace stalklab::lab {
+namespace {
+
+// Deterministic "packing scatter": a normal deviate from the seed.
+double seed_noise(std::uint64_t seed, double sd) {
+  std::mt19937_64 g(seed * 7919 + 17);
+  // Box–Muller on the generator's raw bits (portable)
+  const double u1 = (static_cast<double>(g() >> 11) + 0.5) / 9007199254740992.0;
+  const double u2 = (static_cast<double>(g() >> 11) + 0.5) / 9007199254740992.0;
+  return sd * std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
+}
+
+// A synthetic bending strength: a known quadratic in the coded bond factors of the bending levels below.
+const std::vector<Factor> kBendLevels = {{"kn", 1e11, 2e11, 3e11}, {"kt", 0.5e11, 1e11, 1.5e11}, {"R_B", 1.4e-4, 1.6e-4, 1.8e-4}};
+double true_bending(const dem::BondParams& b) {
+  const double x1 = kBendLevels[0].to_coded(b.normal_stiffness), x2 = kBendLevels[1].to_coded(b.shear_stiffness),
+               x3 = kBendLevels[2].to_coded(b.radius);
+  return 1e6 * (6.0 + 2.0 * x1 + 0.8 * x2 + 1.2 * x3 + 0.3 * x1 * x2 - 0.4 * x1 * x1 + 0.2 * x3 * x3);
+}
+
+// A synthetic pair of tests in which stiffness mostly sets bending and strength mostly sets shear.
+double true_shear(const dem::BondParams& b) {
+  return 9.0 * std::pow(b.tensile_strength / 1.5e7, 0.8) * std::pow(b.shear_strength / 3e6, 0.15) *
+         std::pow(b.normal_stiffness / 2e11, 0.1);
+}
+double true_bending_power(const dem::BondParams& b) {
+  return 6.5e6 * std::pow(b.normal_stiffness / 2e11, 0.9) * std::pow(b.tensile_strength / 1.5e7, 0.15);
+}
+
+Executor synthetic(double bend_sd, double shear_sd, bool power_bending, int* calls = nullptr) {
+  return [=](const std::vector<RunRequest>& req) {
+    std::vector<RunResponse> out;
+    for (const RunRequest& q : req) {
+      if (calls) ++*calls;
+      RunResponse r;
+      r.ok = true;
+      if (q.test == CalibTest::kBending) {
+        r.value = (power_bending ? true_bending_power(q.bond) : true_bending(q.bond)) + seed_noise(q.seed, bend_sd);
+      } else {
+        r.value = true_shear(q.bond) + seed_noise(q.seed, shear_sd);
+      }
+      out.push_back(r);
+    }
+    return out;
+  };
+}
+
+dem::BondParams base_bond() {
+  dem::BondParams b;
+  b.normal_stiffness = 2e11;
+  b.shear_stiffness = 1e11;
+  b.radius = 1.6e-4;
+  b.tensile_strength = 1.5e7;
+  b.shear_strength = 3e6;
+  return b;
+}
+
+TEST(Calibration, BoxBehnkenStageRecoversANoisyQuadraticAndMeetsTheTarget) {
+  const DesignStageSpec spec = make_design_stage(
+      "bending", CalibTest::kBending,
+      {BondField::kNormalStiffness, BondField::kShearStiffness, BondField::kRadius}, kBendLevels, 5, 100, base_bond(),
+      true, 6.75e6);
+  ASSERT_EQ(spec.coded.rows(), 17);  // 12 edge runs + 5 centre runs
+  // every run has its own packing seed, the centre repeats included
+  for (std::size_t i = 1; i < spec.seeds.size(); ++i) EXPECT_NE(spec.seeds[i], spec.seeds[i - 1]);
+  const DesignStageResult r = run_design_stage(spec, synthetic(0.05e6, 0.0, false));
+  // true coefficients inside their 95 % intervals
+  const std::vector<std::pair<std::string, double>> truth = {
+      {"1", 6.0e6}, {"kn", 2.0e6}, {"kt", 0.8e6}, {"R_B", 1.2e6}, {"kn*kt", 0.3e6}, {"kn*R_B", 0.0}, {"kt*R_B", 0.0},
+      {"kn^2", -0.4e6}, {"kt^2", 0.0}, {"R_B^2", 0.2e6}};
+  for (const auto& [term, value] : truth) {
+    const Coefficient& c = r.surface.coefficient(term);
+    EXPECT_LE(c.ci_low, value) << term;
+    EXPECT_GE(c.ci_high, value) << term;
+  }
+  // pure error exists (centre repeats with different seeds) and lack of fit is tested
+  EXPECT_NO_THROW(r.surface.anova_row("Pure error"));
+  EXPECT_GT(r.seed_sd, 0.0);
+  // the optimum meets the target on the surface and, nearly, on the true function
+  EXPECT_TRUE(r.optimum.target_met);
+  EXPECT_NEAR(true_bending(r.bond) / 6.75e6, 1.0, 0.02);
+  EXPECT_EQ(r.bond.tensile_strength, base_bond().tensile_strength);  // the other parameters are kept
+  for (const ParameterSpread& p : r.spread) EXPECT_GT(p.sd, 0.0) << p.name;
+}
+
+TEST(Calibration, ThreeByThreeStageWithCentreRepeats) {
+  const DesignStageSpec spec = make_design_stage("shear", CalibTest::kShear,
+                                                 {BondField::kTensileStrength, BondField::kShearStrength},
+                                                 {{"sigma_max", 1e7, 1.5e7, 2e7}, {"tau_max", 1e6, 3e6, 5e6}}, 3, 200,
+                                                 base_bond(), true, 8.62);
+  ASSERT_EQ(spec.coded.rows(), 11);  // 9 + 2 more centre runs
+  int centre = 0;
+  for (int i = 0; i < spec.coded.rows(); ++i) centre += spec.coded.row(i).cwiseAbs().maxCoeff() == 0.0;
+  EXPECT_EQ(centre, 3);
+  const DesignStageResult r = run_design_stage(spec, synthetic(0.0, 0.05, false));
+  EXPECT_TRUE(r.optimum.target_met);
+  EXPECT_NEAR(true_shear(r.bond) / 8.62, 1.0, 0.02);
+}
+
+TEST(Calibration, AFailedRunIsReportedNotSilentlyRefitted) {
+  const DesignStageSpec spec = make_design_stage(
+      "bending", CalibTest::kBending,
+      {BondField::kNormalStiffness, BondField::kShearStiffness, BondField::kRadius}, kBendLevels, 3, 100, base_bond(),
+      true, 6.75e6);
+  int calls = 0;
+  const Executor good = synthetic(0.05e6, 0.0, false, &calls);
+  const Executor one_fails = [&](const std::vector<RunRequest>& req) {
+    std::vector<RunResponse> r = good(req);
+    r[4].ok = false;
+    r[4].error = "exit status 1; log ends: out of memory";
+    return r;
+  };
+  try {
+    run_design_stage(spec, one_fails);
+    FAIL() << "a design with a failed run was fitted";
+  } catch (const CalibrationError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("1 of 15 runs failed"), std::string::npos) << m;
+    EXPECT_NE(m.find("run 5"), std::string::npos) << m;
+    EXPECT_NE(m.find("seed 104"), std::string::npos) << m;
+    EXPECT_NE(m.find("out of memory"), std::string::npos) << m;
+  }
+  // a NaN response is a failure too
+  const Executor nan_run = [&](const std::vector<RunRequest>& req) {
+    std::vector<RunResponse> r = good(req);
+    r[0].value = std::nan("");
+    return r;
+  };
+  EXPECT_THROW(run_design_stage(spec, nan_run), CalibrationError);
+}
+
+TEST(Calibration, DirectStageSolvesBothTargetsOnTheSimulator) {
+  DirectStageSpec d;
+  d.start = base_bond();
+  d.variables = {{"stiffness", {BondField::kNormalStiffness, BondField::kShearStiffness}, 0.6, 1.6},
+                 {"strength", {BondField::kTensileStrength, BondField::kShearStrength}, 0.6, 1.6}};
+  d.targets = {{CalibTest::kBending, 6.75e6, 0.02}, {CalibTest::kShear, 8.62, 0.03}};
+  d.seeds = {1, 2};
+  d.max_evaluations = 30;
+  int calls = 0;
+  const DirectStageResult r = run_direct_stage(d, synthetic(0.01e6, 0.01, true, &calls));
+  ASSERT_FALSE(r.history.empty());
+  EXPECT_LE(static_cast<int>(r.history.size()), 30);
+  EXPECT_EQ(calls, 4 * static_cast<int>(r.history.size()));  // 2 tests x 2 seeds per evaluation
+  const DirectEvaluation& best = r.history[r.best];
+  EXPECT_NEAR(best.means[0] / 6.75e6, 1.0, 0.01);
+  EXPECT_NEAR(best.means[1] / 8.62, 1.0, 0.015);
+  EXPECT_NEAR(true_bending_power(r.bond) / 6.75e6, 1.0, 0.02);
+  EXPECT_NEAR(true_shear(r.bond) / 8.62, 1.0, 0.03);
+  // ratios inside each group are kept
+  EXPECT_NEAR(r.bond.shear_stiffness / r.bond.normal_stiffness, 0.5, 1e-12);
+  EXPECT_NEAR(r.bond.shear_strength / r.bond.tensile_strength, 0.2, 1e-12);
+  for (const ParameterSpread& p : r.spread) {
+    EXPECT_TRUE(std::isfinite(p.sd)) << p.name;
+    EXPECT_GT(p.sd, 0.0) << p.name;
+  }
+}
+
+TEST(Calibration, VerificationPassesAndFailsOnTheTolerance) {
+  const Executor run = synthetic(0.0, 0.1, false);
+  dem::BondParams b = base_bond();
+  const double f = true_shear(b);
+  const VerificationResult ok = verify(CalibTest::kShear, b, true, {1, 2, 3, 4, 5}, f, 0.03, run);
+  EXPECT_TRUE(ok.passed);
+  EXPECT_EQ(ok.values.size(), 5u);
+  EXPECT_GT(ok.sd, 0.0);
+  const VerificationResult bad = verify(CalibTest::kShear, b, true, {1, 2, 3, 4, 5}, 1.1 * f, 0.03, run);
+  EXPECT_FALSE(bad.passed);
+  EXPECT_NEAR(bad.relative_error, ok.mean / (1.1 * f) - 1.0, 1e-12);
+}
+
+// ---- the stalk parameter file ----
+
+TEST(StalkParams, RoundTripKeepsEveryValue) {
+  StalkParameters p;
+  p.spec.packing = dem::Packing::kRandomDense;
+  p.spec.seed = 7;
+  p.spec.bond.normal_stiffness = 2.345678912e11;
+  p.spec.bond.shear_stiffness = 8.1e10;
+  p.spec.bond.tensile_strength = 1.23456789e7;
+  p.spec.bond.shear_strength = 4.5e6;
+  p.spec.bond.radius = 0.1612345e-3;
+  dem::BondParams off = p.spec.bond;
+  off.tensile_strength = 9.9e6;
+  p.bond_feedback_off = off;
+  p.provenance["method"] = "stalklab calibrate all";
+  const std::string text = to_stalk_toml(p, "test file\nsecond line");
+  const StalkParameters q = parse_stalk_toml(text, "x.toml");
+  EXPECT_EQ(q.source, "x.toml");
+  EXPECT_EQ(q.spec.packing, dem::Packing::kRandomDense);
+  EXPECT_EQ(q.spec.seed, 7u);
+  EXPECT_DOUBLE_EQ(q.spec.bond.normal_stiffness, p.spec.bond.normal_stiffness);
+  EXPECT_DOUBLE_EQ(q.spec.bond.tensile_strength, p.spec.bond.tensile_strength);
+  EXPECT_NEAR(q.spec.bond.radius, p.spec.bond.radius, 1e-15);
+  EXPECT_DOUBLE_EQ(q.spec.diameter, p.spec.diameter);
+  ASSERT_TRUE(q.bond_feedback_off.has_value());
+  EXPECT_DOUBLE_EQ(q.for_feedback(false).bond.tensile_strength, 9.9e6);
+  EXPECT_DOUBLE_EQ(q.for_feedback(true).bond.tensile_strength, p.spec.bond.tensile_strength);
+  EXPECT_EQ(q.provenance.at("method"), "stalklab calibrate all");
+}
+
+TEST(StalkParams, AbsentKeysKeepTheBaseAndOffInheritsBond) {
+  const StalkParameters q = parse_stalk_toml("[bond]\ntensile_strength_Pa = 2e7\n[bond_feedback_off]\nshear_strength_Pa = 1e6\n",
+                                             "y.toml");
+  const dem::StalkSpec builtin;
+  EXPECT_DOUBLE_EQ(q.spec.bond.normal_stiffness, builtin.bond.normal_stiffness);
+  EXPECT_DOUBLE_EQ(q.spec.bond.tensile_strength, 2e7);
+  EXPECT_DOUBLE_EQ(q.for_feedback(false).bond.tensile_strength, 2e7);
+  EXPECT_DOUBLE_EQ(q.for_feedback(false).bond.shear_strength, 1e6);
+  EXPECT_DOUBLE_EQ(q.for_feedback(true).bond.shear_strength, builtin.bond.shear_strength);
+}
+
+void expect_error(const std::string& text, const std::string& what) {
+  try {
+    parse_stalk_toml(text, "bad.toml");
+    FAIL() << "accepted: " << text;
+  } catch (const StalkParamsError& e) {
+    EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+  }
+}
+
+TEST(StalkParams, BadFilesNameFileTableAndKey) {
+  expect_error("[bond]\nnormal_stiffnes_N_per_m3 = 1e11\n", "bad.toml:bond.normal_stiffnes_N_per_m3: unknown key");
+  expect_error("[bond]\nnormal_stiffness_N_per_m3 = -1e11\n", "bad.toml:bond.normal_stiffness_N_per_m3: -1e+11 is out of range (valid: > 0 N/m^3)");
+  expect_error("[bond]\nradius_mm = \"big\"\n", "bad.toml:bond.radius_mm: expected a number");
+  expect_error("[stalk]\npacking = \"hex\"\n", "bad.toml:stalk.packing: 'hex' is not valid (valid: fcc, random)");
+  expect_error("[stalk]\nsolid_fraction = 0.9\n", "bad.toml: stalk.solid_fraction = 0.9 is invalid (valid: 0.2 < phi <= 0.64)");
+  expect_error("[stalks]\n", "unknown key 'stalks'");
+  expect_error("[bond\n", "bad.toml:1:");
+  expect_error("bond = 3\n", "expected a table [bond]");
+  EXPECT_THROW(load_stalk_toml("/nonexistent/stalk.toml"), StalkParamsError);
+}
+
+TEST(StalkParams, TheDefaultStalkIsTheCommittedFile) {
+  const StalkParameters& p = default_stalk_parameters();
+  // The repository carries calibration/stalk.toml; the default stalk of the protocols is read from it.
+  EXPECT_EQ(p.source.rfind("built-in", 0), std::string::npos) << p.source;
+  EXPECT_NE(p.source.find("calibration/stalk.toml"), std::string::npos) << p.source;
+  EXPECT_EQ(p.provenance.count("method"), 1u) << "the default file is written by stalklab calibrate";
+  EXPECT_EQ(default_stalk().bond.normal_stiffness, p.spec.bond.normal_stiffness);
+}
+
+}  // namespace
+}  // namespace stalklab::lab
