@@ -251,57 +251,47 @@ SettingResult calibrate_setting(const CalibrateOptions& opt, bool feedback, cons
   if (!opt.levels_bending.empty()) levels_from_file(opt.levels_bending, bf, bfields);
   if (!opt.levels_shear.empty()) levels_from_file(opt.levels_shear, sf, sfields);
 
+  // One response-surface stage: run, fit, print, write its table and plots, and describe it in the report.
+  auto run_stage = [&](lab::DesignStageSpec spec, const char* title, const std::string& held, double scale,
+                       const char* unit) {
+    const int centre = static_cast<int>((spec.coded.rowwise().squaredNorm().array() == 0.0).count());
+    std::printf("\n[%s] %s: %d runs (%d centre runs, every run its own packing), target %.4g %s\n", tag.c_str(),
+                title, static_cast<int>(spec.coded.rows()), centre, spec.target * scale, unit);
+    std::fflush(stdout);
+    const lab::DesignStageResult r = lab::run_design_stage(spec, run);
+    lab::print_response_surface(std::cout, r.surface);
+    write_file_atomic(dir / (spec.name + "_design.csv"), design_csv(r));
+    plot_stage(dir, r, plot_notes);
+    R.json[spec.name + "_design"] = r.to_json();
+    std::printf("[%s] %s optimum (coded %s): %s, predicted %.4g %s; %s\n", tag.c_str(), spec.name.c_str(),
+                nlohmann::json(r.optimum.x).dump().c_str(), bond_line(r.bond).c_str(), r.optimum.value * scale, unit,
+                r.optimum.note.c_str());
+    md << "### " << title << "\n\n" << r.spec.coded.rows() << " runs, " << centre << " of them at the centre, every "
+       << "run its own packing seed (" << spec.name << "_design.csv). " << held << "\n\nFitted (coded units): `"
+       << r.surface.equation(4) << "`\n\n" << anova_markdown(r.surface) << "\nSeed scatter at the centre (SD): "
+       << r.seed_sd * scale << " " << unit << ".\n\nOptimum (coded " << nlohmann::json(r.optimum.x).dump()
+       << "): " << bond_line(r.bond) << "; predicted " << r.optimum.value * scale << " " << unit << ". "
+       << r.optimum.note << "\n\nUncertainty the seed scatter implies (each factor alone):";
+    for (const auto& p : r.spread) md << " " << p.name << " " << p.value << " +- " << p.sd << ";";
+    md << "\n\n![](" << tag << "/" << spec.name << "_observed_vs_fitted.png) ![](" << tag << "/" << spec.name
+       << "_surface.png)\n\n";
+    return r.bond;
+  };
   if (do_bend) {
     dem::BondParams base = bond;
     if (do_shear)  // strengths at the shear design's centre, where the shear stage will look
       for (std::size_t j = 0; j < sf.size(); ++j) lab::set(base, sfields[j], sf[j].centre);
-    lab::DesignStageSpec spec = lab::make_design_stage("bending", CalibTest::kBending, bfields, bf, opt.bending_centre,
-                                                       1000, base, feedback, lab::kPaperBendingStrength);
-    std::printf("\n[%s] bending: Box-Behnken design, %d runs (%d centre runs with their own packings), target "
-                "sigma_c %.3g MPa\n", tag.c_str(), static_cast<int>(spec.coded.rows()), opt.bending_centre,
-                spec.target * 1e-6);
-    std::fflush(stdout);
-    const lab::DesignStageResult r = lab::run_design_stage(spec, run);
-    lab::print_response_surface(std::cout, r.surface);
-    write_file_atomic(dir / "bending_design.csv", design_csv(r));
-    plot_stage(dir, r, plot_notes);
-    R.json["bending_design"] = r.to_json();
-    bond = r.bond;
-    std::printf("[%s] bending optimum (coded %s): %s, predicted %.4g MPa; %s\n", tag.c_str(),
-                nlohmann::json(r.optimum.x).dump().c_str(), bond_line(bond).c_str(), r.optimum.value * 1e-6,
-                r.optimum.note.c_str());
-    md << "### Bending: Box–Behnken design over (k_n, k_t, R_B)\n\n" << r.spec.coded.rows() << " runs, "
-       << opt.bending_centre << " of them at the centre, every run its own packing seed (bending_design.csv). "
-       << "Strengths held at " << bond_line(base) << ".\n\nFitted (coded units): `" << r.surface.equation(4)
-       << "`\n\n" << anova_markdown(r.surface) << "\nSeed scatter at the centre (SD): " << r.seed_sd * 1e-6
-       << " MPa.\n\nOptimum (coded " << nlohmann::json(r.optimum.x).dump() << "): " << bond_line(r.bond)
-       << "; predicted " << r.optimum.value * 1e-6 << " MPa. " << r.optimum.note << "\n\n"
-       << "Uncertainty the seed scatter implies (each factor alone):";
-    for (const auto& p : r.spread) md << " " << p.name << " " << p.value << " +- " << p.sd << ";";
-    md << "\n\n![](" << tag << "/bending_observed_vs_fitted.png) ![](" << tag << "/bending_surface.png)\n\n";
+    char held[160];
+    std::snprintf(held, sizeof held, "Strengths held at sigma_max %.4g Pa, tau_max %.4g Pa.", base.tensile_strength,
+                  base.shear_strength);
+    bond = run_stage(lab::make_design_stage("bending", CalibTest::kBending, bfields, bf, opt.bending_centre, 1000, base,
+                                            feedback, lab::kPaperBendingStrength),
+                     "Bending: Box–Behnken design over (k_n, k_t, R_B)", held, 1e-6, "MPa");
   }
   if (do_shear) {
-    lab::DesignStageSpec spec = lab::make_design_stage("shear", CalibTest::kShear, sfields, sf, opt.shear_centre, 2000,
-                                                       bond, feedback, lab::kPaperShearForce);
-    std::printf("\n[%s] shear: 3x3 design, %d runs (%d centre runs), target F_max %.3g N\n", tag.c_str(),
-                static_cast<int>(spec.coded.rows()), opt.shear_centre, spec.target);
-    std::fflush(stdout);
-    const lab::DesignStageResult r = lab::run_design_stage(spec, run);
-    lab::print_response_surface(std::cout, r.surface);
-    write_file_atomic(dir / "shear_design.csv", design_csv(r));
-    plot_stage(dir, r, plot_notes);
-    R.json["shear_design"] = r.to_json();
-    bond = r.bond;
-    std::printf("[%s] shear optimum (coded %s): %s, predicted %.4g N; %s\n", tag.c_str(),
-                nlohmann::json(r.optimum.x).dump().c_str(), bond_line(bond).c_str(), r.optimum.value,
-                r.optimum.note.c_str());
-    md << "### Shear: 3x3 design over (sigma_max, tau_max)\n\n" << r.spec.coded.rows() << " runs, " << opt.shear_centre
-       << " at the centre (shear_design.csv), stiffness from the stage before.\n\nFitted (coded units): `"
-       << r.surface.equation(4) << "`\n\n" << anova_markdown(r.surface) << "\nSeed scatter at the centre (SD): "
-       << r.seed_sd << " N.\n\nOptimum (coded " << nlohmann::json(r.optimum.x).dump() << "): " << bond_line(r.bond)
-       << "; predicted " << r.optimum.value << " N. " << r.optimum.note << "\n\nUncertainty the seed scatter implies:";
-    for (const auto& p : r.spread) md << " " << p.name << " " << p.value << " +- " << p.sd << ";";
-    md << "\n\n![](" << tag << "/shear_observed_vs_fitted.png) ![](" << tag << "/shear_surface.png)\n\n";
+    bond = run_stage(lab::make_design_stage("shear", CalibTest::kShear, sfields, sf, opt.shear_centre, 2000, bond,
+                                            feedback, lab::kPaperShearForce),
+                     "Shear: 3x3 design over (sigma_max, tau_max)", "Stiffness from the stage before.", 1.0, "N");
   }
   if (do_bend && do_shear && opt.max_evaluations == 0) {
     md << "### Direct search\n\nSkipped (--max-evaluations 0): the verification below is of the response surfaces' "
