@@ -81,6 +81,12 @@ TEST(ShearTest, WeakStalkIsSeveredAndStrongStalkIsOnlyDented) {
   EXPECT_GT(cut.travel_at_severance, 0.0);
   EXPECT_LE(cut.travel_at_severance, weak.stroke);
   EXPECT_GT(cut.crush_zone_width, 0.0);
+  // the run ends stop_after_severance past severance (to within a sample), not at the end of the stroke
+  ASSERT_LT(cut.travel_at_severance + weak.stop_after_severance, weak.stroke);
+  const double sample = weak.stroke / weak.curve_points;
+  EXPECT_GE(cut.travel_end, cut.travel_at_severance + weak.stop_after_severance - 1e-12);
+  EXPECT_LE(cut.travel_end, cut.travel_at_severance + weak.stop_after_severance + 2.0 * sample);
+  EXPECT_NEAR(cut.curve.back().travel, cut.travel_end, 1e-15);
 
   ShearSpec strong = small_spec();
   strong.stroke = 1.0e-3;  // a dent: the blade stops well inside the stalk
