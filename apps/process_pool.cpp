@@ -56,7 +56,8 @@ pid_t spawn(const fs::path& exe, const PoolJob& job) {
   ensure_directory(job.folder);
   const fs::path log = job.folder / "log.txt";
   std::vector<std::string> argv_s;
-  argv_s.push_back(exe.string());
+  // argv[0]: the program's name as ps and the child's messages show it; the image is `exe`
+  argv_s.push_back(exe == "/proc/self/exe" ? std::string("stalklab") : exe.string());
   for (const std::string& a : job.args) argv_s.push_back(a);
   std::vector<char*> argv;
   for (std::string& a : argv_s) argv.push_back(a.data());
@@ -74,8 +75,8 @@ pid_t spawn(const fs::path& exe, const PoolJob& job) {
     }
     const int null_in = open("/dev/null", O_RDONLY);
     if (null_in >= 0) dup2(null_in, STDIN_FILENO);
-    execv(argv[0], argv.data());
-    std::fprintf(stderr, "exec %s failed: %s\n", argv[0], std::strerror(errno));
+    execv(exe.c_str(), argv.data());
+    std::fprintf(stderr, "exec %s failed: %s\n", exe.c_str(), std::strerror(errno));
     _exit(127);
   }
   return pid;
