@@ -111,6 +111,15 @@ int main(int argc, char** argv) {
   mallopt(M_TRIM_THRESHOLD, 256 << 20);
   mallopt(M_TOP_PAD, 64 << 20);
 
+  // The default stalk is read from its parameter file before any option is built (the options show its values).
+  try {
+    (void)lab::default_stalk_parameters();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "stalklab: error: %s\n  (the default stalk parameter file: fix it, or point STALKLAB_STALK at "
+                         "another)\n", e.what());
+    return 2;
+  }
+
   CLI::App app{"StalkLab " STALKLAB_VERSION
                ": a bonded-particle (DEM) sandbox for the cutting and gripping end of fruit-picking robots.\n"
                "The calibrated kiwifruit-stalk model meets test rigs and tools; runs write CSV, JSON and plots."};

@@ -66,4 +66,6 @@ grep -q "badsweep.toml:grid.span: 'span' is not an option of \`stalklab bend\`" 
 printf '[bond]\nkn = 1\n' > "$out/badstalk.toml"
 if "$tool" bend --stalk "$out/badstalk.toml" > "$out/sbad" 2>&1; then echo "bad stalk file accepted"; exit 1; fi
 grep -q "badstalk.toml:bond.kn: unknown key" "$out/sbad" || { cat "$out/sbad"; exit 1; }
+if STALKLAB_STALK="$out/badstalk.toml" "$tool" --help > "$out/sbad2" 2>&1; then echo "bad default stalk file accepted"; exit 1; fi
+grep -q "stalklab: error: .*badstalk.toml:bond.kn: unknown key" "$out/sbad2" || { cat "$out/sbad2"; exit 1; }
 echo "cli smoke: ok"
