@@ -518,9 +518,10 @@ int run_validate_command(const ValidateOptions& opt) {
   lab::mean_sd(shear, sm, ss);
   nlohmann::ordered_json j;
   j["sigma_c_Pa"] = bm;
-  j["sigma_c_sd_Pa"] = bs;
+  // one packing has no scatter to report: null, not a zero that reads as "no scatter"
+  j["sigma_c_sd_Pa"] = bend.size() > 1 ? nlohmann::json(bs) : nlohmann::json(nullptr);
   j["F_shear_max_N"] = sm;
-  j["F_shear_max_sd_N"] = ss;
+  j["F_shear_max_sd_N"] = shear.size() > 1 ? nlohmann::json(ss) : nlohmann::json(nullptr);
   j["sigma_c_target_Pa"] = lab::kPaperBendingStrength;
   j["F_shear_max_target_N"] = lab::kPaperShearForce;
   j["sigma_c_relative_error"] = bm / lab::kPaperBendingStrength - 1.0;
