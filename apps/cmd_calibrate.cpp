@@ -24,11 +24,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string num(double v) {
-  char b[40];
-  std::snprintf(b, sizeof b, "%.10g", v);
-  return b;
-}
+std::string num(double v) { return format_number(v); }
 
 // Arguments of one protocol run for a request (without --out).
 std::vector<std::string> run_args(const lab::RunRequest& q, const dem::StalkSpec& stalk, const RunProtocolSettings& ps) {

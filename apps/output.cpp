@@ -56,6 +56,12 @@ bool run_gnuplot(const std::string& script, const fs::path& png, std::string& wh
   return true;
 }
 
+std::string format_number(double v) {
+  char b[40];
+  std::snprintf(b, sizeof b, "%.10g", v);
+  return b;
+}
+
 std::string format_duration(double s) {
   char buf[32];
   if (s < 60) std::snprintf(buf, sizeof buf, "%.0f s", s);

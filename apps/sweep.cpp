@@ -32,11 +32,7 @@ std::string line_of(const toml::node* n) {
   throw SweepError(source + ":" + key + ": " + msg + line_of(n));
 }
 
-std::string num(double v) {
-  char b[40];
-  std::snprintf(b, sizeof b, "%.10g", v);
-  return b;
-}
+std::string num(double v) { return format_number(v); }
 
 std::string option_of(const std::string& key) {
   std::string o = key;
