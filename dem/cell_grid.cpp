@@ -4,13 +4,14 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <vector>
 
 namespace stalklab::dem {
 namespace {
 constexpr double kMaxCellsPerParticle = 16.0;
 }
 
-void CellGrid::build(const std::vector<Vec3>& position, double min_cell) {
+void CellGrid::build(const std::vector<Vec3>& position, double min_cell, bool bulk_box) {
   const int n = static_cast<int>(position.size());
   if (!(min_cell > 0.0)) throw std::invalid_argument("CellGrid: cell size must be > 0");
   Vec3 lo{std::numeric_limits<double>::max(), std::numeric_limits<double>::max(), std::numeric_limits<double>::max()};
@@ -21,10 +22,30 @@ void CellGrid::build(const std::vector<Vec3>& position, double min_cell) {
   }
   if (n == 0) lo = hi = {};
   cell_ = min_cell;
+  auto n_cells_for = [&](const Vec3& e) {
+    return (std::floor(e.x / cell_) + 1) * (std::floor(e.y / cell_) + 1) * (std::floor(e.z / cell_) + 1);
+  };
+  // A few particles flung far from the rest (debris off a blade) would stretch the box until the cells, grown to
+  // fit the cap below, held most particles each, and every list build became quadratic. Then the box is that of
+  // the bulk (0.5 % and 99.5 % quantiles per axis): particles outside it go to the border cells (coordinates are
+  // clamped, a monotone map that keeps neighbours in the same or adjacent cells), so no pair is missed.
+  if (bulk_box && n > 0 && n_cells_for(hi - lo) > std::max(64.0, kMaxCellsPerParticle * n)) {
+    std::vector<double> c(n);
+    const auto k_lo = static_cast<std::ptrdiff_t>(0.005 * (n - 1)), k_hi = static_cast<std::ptrdiff_t>(0.995 * (n - 1));
+    auto bulk = [&](double Vec3::*axis, double& a, double& b) {
+      for (int i = 0; i < n; ++i) c[i] = position[i].*axis;
+      std::nth_element(c.begin(), c.begin() + k_lo, c.end());
+      a = c[k_lo];
+      std::nth_element(c.begin(), c.begin() + k_hi, c.end());
+      b = c[k_hi];
+    };
+    bulk(&Vec3::x, lo.x, hi.x);
+    bulk(&Vec3::y, lo.y, hi.y);
+    bulk(&Vec3::z, lo.z, hi.z);
+  }
   const Vec3 ext = hi - lo;
   for (;;) {
-    const double cells = (std::floor(ext.x / cell_) + 1) * (std::floor(ext.y / cell_) + 1) * (std::floor(ext.z / cell_) + 1);
-    if (cells <= std::max(64.0, kMaxCellsPerParticle * n)) break;
+    if (n_cells_for(ext) <= std::max(64.0, kMaxCellsPerParticle * n)) break;
     cell_ *= 1.5;
   }
   inv_cell_ = 1.0 / cell_;

@@ -2,6 +2,8 @@
 // bond formation and the packing generator.
 #pragma once
 
+#include <algorithm>
+
 #include <vector>
 
 #include "dem/vec3.h"
@@ -12,13 +14,17 @@ class CellGrid {
  public:
   // Bins `position` into cubic cells of edge >= min_cell [m]. The cell edge grows if the box would need more
   // than kMaxCellsPerParticle cells per particle (keeps memory bounded for sparse scenes).
-  void build(const std::vector<Vec3>& position, double min_cell);
+  // `bulk_box`: when a few particles far from the rest would make the cells huge, bin over the bulk's box instead
+  // (the neighbour list of a cut stalk whose debris flies off; see cell_grid.cpp).
+  void build(const std::vector<Vec3>& position, double min_cell, bool bulk_box = false);
 
   // Calls f(j) for every particle j in the 27 cells around the cell of point p (including p's own cell),
   // in ascending cell order and, within a cell, ascending particle index.
   template <class F>
   void for_each_near(const Vec3& p, F&& f) const {
-    const int cx = coord(p.x, lo_.x), cy = coord(p.y, lo_.y), cz = coord(p.z, lo_.z);
+    // Points outside the box look in the border cells, where the particles outside it are stored (build clamps).
+    const int cx = std::clamp(coord(p.x, lo_.x), 0, nx_ - 1), cy = std::clamp(coord(p.y, lo_.y), 0, ny_ - 1),
+              cz = std::clamp(coord(p.z, lo_.z), 0, nz_ - 1);
     for (int z = cz - 1; z <= cz + 1; ++z) {
       if (z < 0 || z >= nz_) continue;
       for (int y = cy - 1; y <= cy + 1; ++y) {
@@ -35,8 +41,8 @@ class CellGrid {
 
  private:
   int coord(double v, double lo) const {
-    int c = static_cast<int>((v - lo) * inv_cell_);
-    return c;  // may fall outside [0, n) for points outside the box: those cells are skipped
+    const double c = (v - lo) * inv_cell_;  // outside [0, n) for points outside the box; callers clamp
+    return c < -1.0 ? -1 : c > 1e9 ? 1000000000 : static_cast<int>(c);
   }
   Vec3 lo_;
   double cell_ = 1.0, inv_cell_ = 1.0;

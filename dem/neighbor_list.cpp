@@ -19,7 +19,7 @@ void NeighborList::build(const std::vector<Vec3>& position, const std::vector<do
   if (n == 0) { incidence.clear(); return; }
 
   const double r_max = *std::max_element(radius.begin(), radius.end());
-  grid_.build(position, 2.0 * r_max + skin);
+  grid_.build(position, 2.0 * r_max + skin, /*bulk_box=*/true);
   auto excluded = [&](int i, int j) {
     if (!excluded_offsets) return false;
     const int* first = excluded_partners->data() + (*excluded_offsets)[i];

@@ -180,7 +180,7 @@ Simulation::Simulation(std::shared_ptr<const Model> model, SimulationSettings se
   const Model& m = *model_;
   if (state_.n_particles() != m.n_particles() || static_cast<int>(state_.bond_fn.size()) != m.n_bonds())
     throw std::invalid_argument("state does not match the model (particle or bond count)");
-  skin_ = settings_.skin > 0.0 ? settings_.skin : 0.25 * m.min_radius();
+  skin_ = base_skin_ = settings_.skin > 0.0 ? settings_.skin : 0.25 * m.min_radius();
   const int nb = m.n_bonds();
   bond_force_.assign(nb, Vec3{});
   bond_torque_.assign(2 * static_cast<std::size_t>(nb), Vec3{});
@@ -265,6 +265,23 @@ bool Simulation::lists_stale() const {
   for (const auto& mr : meshes_)
     if (d + mr.displacement > skin_) return true;
   return false;
+}
+
+// The Verlet skin follows the fastest particle: a list lasts until some particle has moved half the skin, so one
+// loose fragment flying at a few m/s would force a rebuild every few steps with the base skin (a cut stalk's
+// debris did: two thirds of the run in list builds). The skin grows to last about kListSteps steps at the current
+// top speed, between the base skin and the smallest radius, and shrinks back when things calm down. Which pairs
+// are listed never changes a force (every pair within its cut-off is listed; extra pairs add exact zeros and keep
+// the touching pairs' order), so the results do not depend on the skin.
+void Simulation::adapt_skin() {
+  constexpr double kListSteps = 40.0;
+  const int n = state_.n_particles();
+  const Vec3* v = state_.velocity.data();
+  double v2 = 0.0;
+#pragma omp parallel for schedule(static) reduction(max : v2) if (n >= kParallelMin)
+  for (int i = 0; i < n; ++i) v2 = std::max(v2, norm2(v[i]));
+  const double wanted = 2.0 * std::sqrt(v2) * dt_ * kListSteps;
+  skin_ = std::max(base_skin_, std::min(wanted, std::max(base_skin_, model_->min_radius())));
 }
 
 void Simulation::rebuild_lists() {
@@ -428,6 +445,9 @@ void Simulation::compute_forces(double dt) {
   // ---- mesh bodies, one after another ----
   for (auto& mr : meshes_) mesh_forces(mr, dt);
 
+  // ---- couplings to bodies outside the particle system ----
+  for (auto& c : couplings_) c->apply(m, s, dt);
+
   // ---- local non-viscous damping (Cundall 1987) ----
   if (settings_.local_damping > 0.0) {
     const double a = settings_.local_damping;
@@ -459,6 +479,11 @@ void Simulation::log_breaks() {
   }
 }
 
+void Simulation::add_coupling(std::shared_ptr<ParticleCoupling> coupling) {
+  if (!coupling) throw std::invalid_argument("Simulation::add_coupling: null coupling");
+  couplings_.push_back(std::move(coupling));
+}
+
 void Simulation::step() {
   if (!initialized_) initialize();
   const Model& m = *model_;
@@ -481,7 +506,10 @@ void Simulation::step() {
   s.time += dt;
   advance_meshes(dt);
   ++s.step;
-  if (lists_stale()) rebuild_lists();
+  if (lists_stale()) {
+    adapt_skin();
+    rebuild_lists();
+  }
   compute_forces(dt);
 #pragma omp parallel for schedule(static) if (n >= kParallelMin)
   for (int i = 0; i < n; ++i) {

@@ -51,6 +51,18 @@ struct Energies {
   double wall_work = 0.0;             // work done on the particles by the moving walls and mesh bodies [J]
 };
 
+// A body outside the particle system that exerts forces on some particles: a fruit bonded to the stalk's end and
+// integrated by its own rigid-body dynamics, a spring anchor. The engine calls `apply` once per force evaluation,
+// from one thread, after the bond, contact, wall and mesh forces and before local damping, with the positions and
+// velocities of the new time (s.time); it adds its forces and torques into s.force and s.torque (never overwrites
+// them). dt is the step that led to s.time (0 at the initial evaluation). Its cost should scale with the particles
+// it touches, not with all of them.
+class ParticleCoupling {
+ public:
+  virtual ~ParticleCoupling() = default;
+  virtual void apply(const Model& model, State& s, double dt) = 0;
+};
+
 class Simulation {
  public:
   Simulation(std::shared_ptr<const Model> model, SimulationSettings settings);
@@ -75,6 +87,10 @@ class Simulation {
   // Force of the particles on each triangle of body k [N], (n_triangles); `out` is resized.
   void mesh_triangle_forces(int k, std::vector<Vec3>& out) const;
 
+  // Couplings (ParticleCoupling above), before or between steps; applied in the order added.
+  void add_coupling(std::shared_ptr<ParticleCoupling> coupling);
+  int n_couplings() const { return static_cast<int>(couplings_.size()); }
+
   // Chooses dt (automatic or checked) and computes the initial forces. Called by the first step() if needed.
   // Throws std::invalid_argument when a user dt exceeds the limit, with the numbers.
   void initialize();
@@ -94,6 +110,7 @@ class Simulation {
   double wall_work(int w) const { return walls_[w].work; }  // work done by wall w on the particles [J]
   const NeighborList& neighbors() const { return neighbors_; }
   std::int64_t neighbor_rebuilds() const { return rebuilds_; }
+  double skin() const { return skin_; }  // [m] the Verlet skin now (it follows the fastest particle)
   std::uint64_t state_hash() const;
   double engine_bytes() const;        // memory held by the neighbour list, wall lists and per-step buffers [bytes]   // FNV-1a over positions, orientations, velocities, bond memory and time
 
@@ -140,10 +157,13 @@ class Simulation {
   State state_;
   std::vector<WallRuntime> walls_;
   std::vector<MeshRuntime> meshes_;
+  std::vector<std::shared_ptr<ParticleCoupling>> couplings_;
   NeighborList neighbors_;
   TimeStepReport dt_report_;
   double dt_ = 0.0;
-  double skin_ = 0.0;
+  double skin_ = 0.0;                 // [m] current Verlet skin (adapt_skin), >= base_skin_
+  double base_skin_ = 0.0;            // [m] settings' skin or 0.25 of the smallest radius
+  void adapt_skin();
   bool initialized_ = false;
   std::int64_t rebuilds_ = 0;
   std::vector<BreakEvent> breaks_;

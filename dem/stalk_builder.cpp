@@ -157,6 +157,14 @@ StalkModel build_stalk(const StalkSpec& spec) {
   b.set_interaction(out.stalk_material, out.stalk_material, spec.self);
   b.set_interaction(out.stalk_material, out.tool_material, spec.stalk_tool);
   b.set_interaction(out.tool_material, out.tool_material, spec.stalk_tool);
+  for (const auto& extra : spec.extra_tools) {
+    const MaterialIndex k = b.add_material(extra.material);
+    b.set_interaction(out.stalk_material, k, extra.stalk_contact);
+    b.set_interaction(out.tool_material, k, extra.stalk_contact);  // tools never touch each other in the engine
+    b.set_interaction(k, k, extra.stalk_contact);
+    for (MaterialIndex e : out.extra_tool_materials) b.set_interaction(e, k, extra.stalk_contact);
+    out.extra_tool_materials.push_back(k);
+  }
   const auto pith = b.add_group("pith");
   const auto rind = b.add_group("rind");
   const double R = 0.5 * spec.diameter;

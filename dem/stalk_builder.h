@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "dem/material.h"
 #include "dem/model.h"
@@ -34,6 +35,13 @@ struct StalkSpec {
   BondParams bond;                       // paper's calibrated set (defaults of BondParams)
   Material tool{"steel", 7850.0, 2.06e11, 0.30};          // paper Table 2
   InteractionProperties stalk_tool{0.365, 0.268, 0.08, RollingModel::kEdemStandard};  // paper abstract/Table 2
+  // More tool materials (gripper pads, anvils of other materials), each with its interaction with the stalk;
+  // they become materials 2, 3, ... of the model (StalkModel::extra_tool_materials).
+  struct ExtraToolMaterial {
+    Material material;
+    InteractionProperties stalk_contact;
+  };
+  std::vector<ExtraToolMaterial> extra_tools;
   void validate() const;                 // throws std::invalid_argument naming the field
 };
 
@@ -51,6 +59,7 @@ struct StalkModel {
   std::shared_ptr<const Model> model;
   MaterialIndex stalk_material = 0;
   MaterialIndex tool_material = 1;
+  std::vector<MaterialIndex> extra_tool_materials;  // of StalkSpec::extra_tools, in order
   StalkStats stats;
   StalkSpec spec;
 };

@@ -2,9 +2,14 @@
 #include <gtest/gtest.h>
 #include <omp.h>
 
+#include <set>
+#include <tuple>
+
 #include <cmath>
 #include <random>
 
+#include "dem/cell_grid.h"
+#include "dem/neighbor_list.h"
 #include "dem/simulation.h"
 #include "dem/stalk_builder.h"
 #include "lab/three_point_rig.h"
@@ -114,6 +119,46 @@ TEST(Engine, StateHashDoesNotDependOnThreadCount) {
   omp_set_num_threads(saved);
 }
 
+// The Verlet skin decides which pairs are listed, never a force: the bending rig with bonds breaking and a fast
+// probe gives the same state hash with the default skin (which grows with the fastest particle) and with a skin
+// of a whole particle radius; the fast run also shows the skin growing.
+TEST(Engine, StateHashDoesNotDependOnTheSkin) {
+  StalkSpec spec;
+  spec.length = 20e-3;
+  spec.bond.tensile_strength = 3e6;
+  spec.bond.shear_strength = 3e6;
+  const StalkModel stalk = build_stalk(spec);
+  auto run = [&](double skin, double* max_skin) {
+    SimulationSettings set;
+    set.time_step.max_relative_speed = 2.0;
+    set.local_damping = 0.1;
+    set.skin = skin;
+    Simulation sim(stalk.model, set);
+    lab::ThreePointRigSpec rig;
+    rig.span = 14e-3;
+    rig.material = stalk.tool_material;
+    lab::LoadProfile profile;
+    profile.speed = 2.0;
+    profile.ramp = 0.0;
+    const lab::ThreePointRig r = lab::make_three_point_rig(sim, rig, profile, lab::RigGeometry::kMesh);
+    sim.initialize();
+    for (int k = 0; k < 1500; ++k) {
+      if (r.driver.before_step) r.driver.before_step((k + 0.5) * sim.dt());
+      sim.step();
+      if (max_skin) *max_skin = std::max(*max_skin, sim.skin());
+    }
+    return std::make_tuple(sim.state_hash(), sim.breaks().size(), sim.neighbor_rebuilds());
+  };
+  double grown = 0.0;
+  const auto base = run(0.0, &grown);
+  const auto wide = run(spec.particle_radius, nullptr);
+  EXPECT_GT(std::get<1>(base), 0u);
+  EXPECT_EQ(std::get<1>(base), std::get<1>(wide));
+  EXPECT_EQ(std::get<0>(base), std::get<0>(wide));
+  EXPECT_LT(std::get<2>(wide), std::get<2>(base));  // fewer rebuilds with the wide skin
+  EXPECT_GT(grown, 0.25 * spec.particle_radius * (1.0 + 1e-9)) << "the 2 m/s probe should widen the skin";
+}
+
 // A free sphere spinning at constant omega turns by |omega| t about omega: the orientation follows the exact
 // exponential map and stays a unit quaternion.
 TEST(Engine, SpinningSphereOrientationFollowsTheExactRotation) {
@@ -204,6 +249,48 @@ TEST(StalkBuilder, BadSpecNamesTheKey) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("stalk.particle_radius"), std::string::npos) << e.what();
   }
+}
+
+}  // namespace
+}  // namespace stalklab::dem
+
+namespace stalklab::dem {
+namespace {
+
+// The neighbour list lists exactly the pairs within r_i + r_j + skin (brute force), also when a few particles have
+// flown far from the rest: then the grid bins over the bulk's box and keeps its small cells.
+TEST(NeighborList, FarFlungParticlesKeepTheListExactAndTheCellsSmall) {
+  std::vector<Vec3> x;
+  std::vector<double> r;
+  std::uint64_t state = 12345;
+  auto uniform = [&] {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(state >> 11) * 0x1.0p-53;
+  };
+  for (int i = 0; i < 3000; ++i) {
+    x.push_back({4e-3 * uniform(), 4e-3 * uniform(), 4e-3 * uniform()});
+    r.push_back(0.1e-3);
+  }
+  x.push_back({2.0, 0.0, 0.0});      // debris 2 m away ...
+  x.push_back({2.0, 0.15e-3, 0.0});  // ... with a partner next to it
+  x.push_back({-1.0, 3.0, -0.5});
+  for (int k = 0; k < 3; ++k) r.push_back(0.1e-3);
+  const double skin = 0.05e-3;
+  NeighborList list;
+  list.build(x, r, skin);
+  std::set<std::pair<int, int>> brute;
+  for (int i = 0; i < static_cast<int>(x.size()); ++i)
+    for (int j = i + 1; j < static_cast<int>(x.size()); ++j) {
+      const double cut = r[i] + r[j] + skin;
+      if (norm2(x[j] - x[i]) <= cut * cut) brute.insert({i, j});
+    }
+  std::set<std::pair<int, int>> listed;
+  for (int k = 0; k < list.n_pairs(); ++k) listed.insert({list.pair_i[k], list.pair_j[k]});
+  EXPECT_EQ(listed, brute);
+  EXPECT_TRUE(listed.count({3000, 3001}));
+  CellGrid grid;
+  grid.build(x, 2.5e-4, true);
+  EXPECT_LT(grid.cell_size(), 1e-3) << "cells grown to fit the outliers' box";
 }
 
 }  // namespace
