@@ -5,7 +5,9 @@ add_library(stalklab_effectors
   kinematics.cpp
   rig_meshes.cpp
   tool.cpp
-  tool_toml.cpp)
+  tool_toml.cpp
+  gripper.cpp
+  fruit.cpp)
 add_library(stalklab::effectors ALIAS stalklab_effectors)
 # Public headers include dem/ (material, mesh body), geometry/ (meshes, frames, BVH), Eigen and, in tool_toml.h,
 # toml++ (for tool tables embedded in other files).

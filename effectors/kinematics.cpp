@@ -310,7 +310,19 @@ Kinematics::Kinematics(Motion motion, const geometry::RigidTransform& world_from
   if (motion_.first_linear_direction(start_, d)) travel_direction_ = d.normalized();
 }
 
-Pose Kinematics::at(double t) const { return motion_.evaluate(start_, t); }
+Pose Kinematics::at(double t) const {
+  if (time_scale_ == 1.0) return motion_.evaluate(start_, t);
+  Pose p = motion_.evaluate(start_, t * time_scale_);
+  p.velocity *= time_scale_;
+  p.angular_velocity *= time_scale_;
+  return p;
+}
+
+void Kinematics::set_time_scale(double scale) {
+  if (!(scale > 0.0 && std::isfinite(scale)))
+    throw std::invalid_argument("kinematics: time scale must be > 0 and finite (got " + std::to_string(scale) + ")");
+  time_scale_ = scale;
+}
 
 double Kinematics::travel(double t) const {
   return (at(t).world_from_tool.translation - start_.translation).dot(travel_direction_);
@@ -338,7 +350,8 @@ dem::MeshMotionFn make_motion_fn(const Kinematics& kinematics, const geometry::R
 
 double max_point_speed(const Kinematics& kinematics, double reach, double t_end) {
   if (!(reach >= 0.0)) throw std::invalid_argument("max_point_speed: reach must be >= 0 [m]");
-  return kinematics.motion().max_point_speed(kinematics.start(), reach, 0.0, t_end);
+  const double k = kinematics.time_scale();
+  return k * kinematics.motion().max_point_speed(kinematics.start(), reach, 0.0, t_end * k);
 }
 
 }  // namespace stalklab::effectors

@@ -133,7 +133,11 @@ class Kinematics {
   Pose at(double t) const;  // t [s] since the run's start
   const Motion& motion() const { return motion_; }
   const geometry::RigidTransform& start() const { return start_; }
-  double end_time() const { return motion_.natural_duration(); }  // [s] (infinity if never at rest)
+  double end_time() const { return motion_.natural_duration() / time_scale_; }  // [s] (infinity if never at rest)
+  // Runs the whole motion `scale` times faster (> 0): the same path, every speed times `scale`, every time over
+  // it (a design sweep's blade speed). at(t) = motion(scale t) with velocities times scale.
+  void set_time_scale(double scale);
+  double time_scale() const { return time_scale_; }
 
   // Displacement [m] of the tool origin since t = 0 along `travel_direction()` (world axes, unit): the
   // tool travel reported beside forces. Defaults to the first linear motion's direction, else -z.
@@ -145,6 +149,7 @@ class Kinematics {
   Motion motion_;
   geometry::RigidTransform start_;
   Eigen::Vector3d travel_direction_ = -Eigen::Vector3d::UnitZ();  // [-] (3) unit, world axes
+  double time_scale_ = 1.0;
 };
 
 // The engine's motion for a mesh placed in the tool frame by `tool_from_mesh`: world_from_mesh =
