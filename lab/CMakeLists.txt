@@ -7,6 +7,9 @@ add_library(stalklab_lab
   crosscheck.cpp
   stalk_params.cpp
   calibration.cpp
+  # the picking pose and design files
+  picking.cpp
+  design_file.cpp
   # calibration statistics: design tables, designs of experiments, response surfaces, optimisation, `rsm`
   design_table.cpp
   doe.cpp
@@ -15,6 +18,6 @@ add_library(stalklab_lab
   rsm_cli.cpp)
 add_library(stalklab::lab ALIAS stalklab_lab)
 target_link_libraries(stalklab_lab
-  PUBLIC stalklab::dem stalklab::geometry Eigen3::Eigen NLopt::nlopt Boost::headers nlohmann_json::nlohmann_json
+  PUBLIC stalklab::dem stalklab::geometry stalklab::effectors Eigen3::Eigen NLopt::nlopt Boost::headers nlohmann_json::nlohmann_json
   PRIVATE stalklab::options tomlplusplus::tomlplusplus)
 target_compile_definitions(stalklab_lab PRIVATE STALKLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -10,80 +10,16 @@
 
 #include <toml++/toml.h>
 
+#include "lab/toml_reader.h"
+
 namespace stalklab::lab {
 namespace fs = std::filesystem;
 
 namespace {
 
-struct NumberKey {
-  const char* key;
-  double scale;      // file value * scale = SI
-  const char* valid; // for messages
-  double min_value;  // exclusive lower bound (SI)
-};
-
-std::string join_keys(const std::vector<std::string>& keys) {
-  std::string out;
-  for (std::size_t i = 0; i < keys.size(); ++i) out += (i ? ", " : "") + keys[i];
-  return out;
-}
-
-class TableReader {
- public:
-  TableReader(const toml::table& t, std::string source, std::string path)
-      : t_(t), source_(std::move(source)), path_(std::move(path)) {}
-
-  [[noreturn]] void fail(const std::string& key, const std::string& message) const {
-    std::string text = source_ + ":" + path_ + (key.empty() ? "" : "." + key) + ": " + message;
-    const toml::node* n = key.empty() ? nullptr : t_.get(key);
-    if (n && n->source().begin.line > 0) text += " (line " + std::to_string(n->source().begin.line) + ")";
-    throw StalkParamsError(text);
-  }
-
-  void only(const std::vector<std::string>& valid) const {
-    for (auto&& [k, n] : t_) {
-      const std::string name(k.str());
-      bool ok = false;
-      for (const std::string& v : valid) ok = ok || v == name;
-      if (!ok) fail(name, "unknown key '" + name + "' (valid: " + join_keys(valid) + ")");
-    }
-  }
-
-  void number(const NumberKey& spec, double& out) const {
-    const toml::node* n = t_.get(spec.key);
-    if (!n) return;
-    if (!n->is_number()) fail(spec.key, std::string("expected a number (") + spec.valid + ")");
-    const double v = *n->value<double>() * spec.scale;
-    if (!std::isfinite(v) || !(v > spec.min_value)) {
-      std::ostringstream os;
-      os << *n->value<double>() << " is out of range (valid: " << spec.valid << ")";
-      fail(spec.key, os.str());
-    }
-    out = v;
-  }
-
-  void string(const char* key, const std::vector<std::string>& allowed, std::string& out) const {
-    const toml::node* n = t_.get(key);
-    if (!n) return;
-    if (!n->is_string()) fail(key, "expected a string (one of " + join_keys(allowed) + ")");
-    const std::string s = *n->value<std::string>();
-    bool ok = false;
-    for (const std::string& a : allowed) ok = ok || a == s;
-    if (!ok) fail(key, "'" + s + "' is not valid (valid: " + join_keys(allowed) + ")");
-    out = s;
-  }
-
-  void integer(const char* key, std::uint64_t& out) const {
-    const toml::node* n = t_.get(key);
-    if (!n) return;
-    if (!n->is_integer() || n->as_integer()->get() < 0) fail(key, "expected an integer >= 0");
-    out = static_cast<std::uint64_t>(n->as_integer()->get());
-  }
-
- private:
-  const toml::table& t_;
-  std::string source_, path_;
-};
+using toml_reader::NumberKey;
+using toml_reader::join_keys;
+using TableReader = toml_reader::TableReader<StalkParamsError>;
 
 const NumberKey kBondKeys[] = {
     {"normal_stiffness_N_per_m3", 1.0, "> 0 N/m^3", 0.0},
