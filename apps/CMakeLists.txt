@@ -1,11 +1,11 @@
 # Process pool and atomic file output: shared by the commands and tested on their own (tests/apps).
-add_library(stalklab_runner process_pool.cpp output.cpp sweep.cpp)
+add_library(stalklab_runner process_pool.cpp output.cpp sweep.cpp compare.cpp)
 add_library(stalklab::runner ALIAS stalklab_runner)
 target_link_libraries(stalklab_runner PUBLIC stalklab::lab PRIVATE stalklab::options tomlplusplus::tomlplusplus
                       nlohmann_json::nlohmann_json)
 
 add_executable(stalklab main.cpp cmd_bend.cpp cmd_shear.cpp cmd_bench.cpp protocol_output.cpp cmd_mesh.cpp cmd_crosscheck.cpp
-               frames.cpp cmd_calibrate.cpp)
+               frames.cpp cmd_calibrate.cpp cmd_pick.cpp)
 target_link_libraries(stalklab PRIVATE stalklab::runner stalklab::lab stalklab::effectors stalklab::render stalklab::bench stalklab::dem CLI11::CLI11
                       nlohmann_json::nlohmann_json stalklab::options)
 # The tool sits at build/stalklab.

@@ -33,6 +33,7 @@ struct CalibrateOptions {
   int shear_centre = 2;                  // centre runs of the 3x3 shear design
   int direct_seeds = 1;                  // packings averaged per direct-search evaluation
   int max_evaluations = 8;               // direct-search budget (simulator evaluations); 0 = skip it
+  bool direct_only = false;              // skip the response-surface stages: direct search from the start file
   int verify_seeds = 3;                  // packings of the verification
   bool check_rate = true;                // verification also at half the loading speed (one seed)
   std::string levels_bending;            // CSV levels table (code,kn_N_per_m3,kt_N_per_m3,Rj_m); empty: built-in

@@ -240,6 +240,7 @@ SettingResult calibrate_setting(const CalibrateOptions& opt, bool feedback, cons
   std::vector<std::string> plot_notes;
   dem::BondParams bond = stalk.bond;
   const bool do_bend = opt.what != "shear", do_shear = opt.what != "bending";
+  const bool designs = !opt.direct_only;
 
   std::vector<lab::Factor> bf = builtin_bending_levels(), sf = builtin_shear_levels();
   std::vector<BondField> bfields = {BondField::kNormalStiffness, BondField::kShearStiffness, BondField::kRadius};
@@ -273,7 +274,7 @@ SettingResult calibrate_setting(const CalibrateOptions& opt, bool feedback, cons
        << "_surface.png)\n\n";
     return r.bond;
   };
-  if (do_bend) {
+  if (do_bend && designs) {
     dem::BondParams base = bond;
     if (do_shear)  // strengths at the shear design's centre, where the shear stage will look
       for (std::size_t j = 0; j < sf.size(); ++j) lab::set(base, sfields[j], sf[j].centre);
@@ -284,7 +285,7 @@ SettingResult calibrate_setting(const CalibrateOptions& opt, bool feedback, cons
                                             feedback, lab::kPaperBendingStrength),
                      "Bending: Box–Behnken design over (k_n, k_t, R_B)", held, 1e-6, "MPa");
   }
-  if (do_shear) {
+  if (do_shear && designs) {
     bond = run_stage(lab::make_design_stage("shear", CalibTest::kShear, sfields, sf, opt.shear_centre, 2000, bond,
                                             feedback, lab::kPaperShearForce),
                      "Shear: 3x3 design over (sigma_max, tau_max)", "Stiffness from the stage before.", 1.0, "N");
@@ -296,8 +297,10 @@ SettingResult calibrate_setting(const CalibrateOptions& opt, bool feedback, cons
   if (do_bend && do_shear && opt.max_evaluations > 0) {
     lab::DirectStageSpec d;
     d.start = bond;
-    d.variables = {{"stiffness (k_n, k_t)", {BondField::kNormalStiffness, BondField::kShearStiffness}, 0.6, 1.6},
-                   {"strength (sigma_max, tau_max)", {BondField::kTensileStrength, BondField::kShearStrength}, 0.6, 1.6}};
+    // From the surfaces' answer the search stays near it; from a start file alone it may have to go further.
+    const double lo = designs ? 0.6 : 0.4, hi = designs ? 1.6 : 2.5;
+    d.variables = {{"stiffness (k_n, k_t)", {BondField::kNormalStiffness, BondField::kShearStiffness}, lo, hi},
+                   {"strength (sigma_max, tau_max)", {BondField::kTensileStrength, BondField::kShearStrength}, lo, hi}};
     d.targets = {{CalibTest::kBending, lab::kPaperBendingStrength, 0.02}, {CalibTest::kShear, lab::kPaperShearForce, 0.03}};
     for (int s = 0; s < opt.direct_seeds; ++s) d.seeds.push_back(3000 + static_cast<std::uint64_t>(s));
     d.torque_feedback = feedback;
@@ -309,9 +312,9 @@ SettingResult calibrate_setting(const CalibrateOptions& opt, bool feedback, cons
     R.json["direct"] = r.to_json();
     bond = r.bond;
     md << "### Direct search on the simulator, both targets at once\n\nNLopt BOBYQA over log multipliers of the "
-          "stiffness pair (k_n, k_t) and the strength pair (sigma_max, tau_max), from the surfaces' answer; each "
-          "evaluation averages "
-       << opt.direct_seeds << " packings; status " << r.status << ".\n\n| evaluation | stiffness x | strength x | "
+          "stiffness pair (k_n, k_t) and the strength pair (sigma_max, tau_max), from "
+       << (designs ? "the surfaces' answer" : "the starting stalk file (--direct-only: no surface stages)")
+       << ", multipliers in [" << lo << ", " << hi << "]; each evaluation averages " << opt.direct_seeds << " packings; status " << r.status << ".\n\n| evaluation | stiffness x | strength x | "
                               "sigma_c [MPa] | F_max [N] | objective |\n|---|---|---|---|---|---|\n";
     for (std::size_t i = 0; i < r.history.size(); ++i) {
       const auto& e = r.history[i];
@@ -398,6 +401,10 @@ SettingResult calibrate_setting(const CalibrateOptions& opt, bool feedback, cons
 int run_calibrate_command(const CalibrateOptions& opt) {
   if (opt.what != "bending" && opt.what != "shear" && opt.what != "all")
     throw std::invalid_argument("calibrate: '" + opt.what + "' (valid: bending, shear, all)");
+  if (opt.direct_only && (opt.what != "all" || opt.max_evaluations == 0))
+    throw std::invalid_argument("calibrate --direct-only: the direct search needs both tests ('all') and "
+                                "--max-evaluations > 0 (got '" + opt.what + "', " +
+                                std::to_string(opt.max_evaluations) + ")");
   const double t0 = now_s();
   const fs::path out = opt.out;
   ensure_directory(out);

@@ -9,6 +9,7 @@
 #include "bench/engine_bench.h"
 #include "lab/bend_test.h"
 #include "lab/crosscheck.h"
+#include "lab/design_file.h"
 #include "lab/shear_test.h"
 
 namespace stalklab::app {
@@ -32,6 +33,28 @@ struct ShearOptions {
   FrameOptions frames;
 };
 int run_shear_command(const ShearOptions& opt);
+
+// `stalklab pick [DESIGN.toml]`: one design in the picking pose (lab/picking.h).
+struct PickOptions {
+  std::string design;                     // a design file; empty: the bundled straight push blade
+  std::string out = "out/pick";
+  int threads = 0;
+  bool quick = false;                     // a coarse stalk preview (kQuickParticleRadius)
+  lab::DesignOverrides overrides;
+  FrameOptions frames;
+};
+inline constexpr double kQuickParticleRadius = 0.35e-3;  // [m] `--quick` stalks
+int run_pick_command(const PickOptions& opt);
+
+// `stalklab compare [DESIGN.toml ...]`: designs side by side (apps/compare.h), the main job.
+struct CompareOptions {
+  std::vector<std::string> designs;       // empty: the bundled designs (examples/designs/)
+  std::string out = "out/compare";
+  int jobs = 2;
+  bool quick = false;
+  int frames = 4;                         // frames per design (0: none)
+};
+int run_compare_command(const CompareOptions& opt);
 
 struct CrosscheckOptions {
   lab::CrosscheckSettings settings;

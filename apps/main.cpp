@@ -180,6 +180,46 @@ int main(int argc, char** argv) {
   shear_stalk.add(cmd_shear);
   add_frame_options(cmd_shear, shear.frames);
 
+  // ---- pick, compare ----
+  app::PickOptions pick;
+  std::string pick_design;
+  double pk_wedge = 0, pk_edge = 0, pk_slide = 0, pk_speed = 0, pk_grip = 0, pk_r = 0;
+  std::uint64_t pk_seed = 0;
+  auto* cmd_pick = app.add_subcommand("pick", "one cutter design in the picking pose: the stalk hanging from the vine, "
+                                              "the fruit (Bullet rigid body), the gripper, the cutters (design TOML)");
+  cmd_pick->add_option("design", pick_design, "design file (TOML; see examples/designs/; default: the bundled "
+                                              "straight_push.toml)")->check(CLI::ExistingFile);
+  cmd_pick->add_option("--design", pick_design, "the same as the positional design file (for sweep files)")
+      ->check(CLI::ExistingFile);
+  cmd_pick->add_option("--out", pick.out, "output folder")->capture_default_str();
+  cmd_pick->add_option("--threads", pick.threads, "OpenMP threads (default: all cores)");
+  cmd_pick->add_flag("--quick", pick.quick, "coarse-stalk preview (particles of 0.35 mm, bonds scaled)");
+  auto* o_wedge = cmd_pick->add_option("--wedge-deg", pk_wedge, "included bevel angle of every generated blade [deg]")
+      ->check(CLI::Range(1.0, 179.0));
+  auto* o_edge = cmd_pick->add_option("--edge-radius-mm", pk_edge, "edge radius of every generated blade [mm]")
+      ->check(CLI::Range(0.0, 10.0));
+  auto* o_slide = cmd_pick->add_option("--sliding-angle-deg", pk_slide, "edge inclination of inclined blades [deg]")
+      ->check(CLI::Range(0.0, 75.0));
+  auto* o_speed = cmd_pick->add_option("--blade-speed-mm-per-s", pk_speed,
+                                       "peak speed of the lead cutter at the stalk [mm/s]; all cutters scaled alike")
+      ->check(CLI::PositiveNumber);
+  auto* o_grip = cmd_pick->add_option("--grip-force-n", pk_grip, "the gripper's force limit [N]")->check(CLI::PositiveNumber);
+  auto* o_r = cmd_pick->add_option("--particle-radius-mm", pk_r, "stalk particle radius [mm] (bonds scaled with it)")
+      ->check(CLI::Range(0.05, 2.0));
+  auto* o_seed = cmd_pick->add_option("--seed", pk_seed, "packing seed");
+  add_frame_options(cmd_pick, pick.frames);
+
+  app::CompareOptions cmp;
+  auto* cmd_cmp = app.add_subcommand("compare", "run cutter designs side by side in the picking pose and rank them "
+                                                "(the main job; default: the bundled designs in examples/designs/)");
+  cmd_cmp->add_option("designs", cmp.designs, "design files (TOML)")->check(CLI::ExistingFile);
+  cmd_cmp->add_option("--out", cmp.out, "report folder (results.csv, report.md, plots, designs/)")->capture_default_str();
+  cmd_cmp->add_option("-j,--jobs", cmp.jobs, "designs at a time (one thread each)")->capture_default_str()
+      ->check(CLI::Range(1, 256));
+  cmd_cmp->add_flag("--quick", cmp.quick, "coarse-stalk preview (a few minutes on 2 cores)");
+  cmd_cmp->add_option("--frames", cmp.frames, "frames per design (0: none)")->capture_default_str()
+      ->check(CLI::Range(0, 1000));
+
   // ---- sweep ----
   std::string sweep_file;
   app::SweepOptions sweep_opt;
@@ -213,6 +253,9 @@ int main(int argc, char** argv) {
   cmd_cal->add_option("--max-evaluations", cal.max_evaluations,
                       "direct-search budget (simulator evaluations; 0 skips the direct search)")
       ->capture_default_str()->check(CLI::Range(0, 200));
+  cmd_cal->add_flag("--direct-only", cal.direct_only,
+                    "skip the response-surface stages: direct search on the simulator from the starting stalk file "
+                    "(multipliers 0.4-2.5; needs 'all' and --max-evaluations > 0)");
   cmd_cal->add_option("--verify-seeds", cal.verify_seeds, "packings of the verification runs")->capture_default_str()
       ->check(CLI::Range(2, 50));
   cmd_cal->add_flag("!--no-rate-check", cal.check_rate, "skip the half-speed rerun of the verification");
@@ -375,9 +418,22 @@ int main(int argc, char** argv) {
       bend.spec.geometry = bend_rig == "walls" ? lab::RigGeometry::kWalls : lab::RigGeometry::kMesh;
       return app::run_bend_command(bend);
     }
+    if (cmd_pick->parsed()) {
+      pick.design = pick_design;
+      constexpr double deg = 3.14159265358979323846 / 180.0;
+      if (o_wedge->count()) pick.overrides.wedge_angle = pk_wedge * deg;
+      if (o_edge->count()) pick.overrides.edge_radius = pk_edge * 1e-3;
+      if (o_slide->count()) pick.overrides.sliding_angle = pk_slide * deg;
+      if (o_speed->count()) pick.overrides.blade_speed = pk_speed * 1e-3;
+      if (o_grip->count()) pick.overrides.grip_force = pk_grip;
+      if (o_r->count()) pick.overrides.particle_radius = pk_r * 1e-3;
+      if (o_seed->count()) pick.overrides.seed = pk_seed;
+      return app::run_pick_command(pick);
+    }
+    if (cmd_cmp->parsed()) return app::run_compare_command(cmp);
     if (cmd_sweep->parsed()) {
       std::map<std::string, std::set<std::string>> valid;
-      for (auto* sub : {cmd_bend, cmd_shear}) {
+      for (auto* sub : {cmd_bend, cmd_shear, cmd_pick}) {
         std::set<std::string>& names = valid[sub->get_name()];
         for (const CLI::Option* o : sub->get_options())
           for (const std::string& n : o->get_lnames()) names.insert(n);

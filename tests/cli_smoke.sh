@@ -68,4 +68,56 @@ if "$tool" bend --stalk "$out/badstalk.toml" > "$out/sbad" 2>&1; then echo "bad 
 grep -q "badstalk.toml:bond.kn: unknown key" "$out/sbad" || { cat "$out/sbad"; exit 1; }
 if STALKLAB_STALK="$out/badstalk.toml" "$tool" --help > "$out/sbad2" 2>&1; then echo "bad default stalk file accepted"; exit 1; fi
 grep -q "stalklab: error: .*badstalk.toml:bond.kn: unknown key" "$out/sbad2" || { cat "$out/sbad2"; exit 1; }
+# compare: two tiny designs (short coarse stalk, fast blade) as two processes, the ranked table and the report
+# folder, a rerun that reuses both runs; a malformed design is refused naming file:key
+cat > "$out/tiny_a.toml" <<'TOML'
+[design]
+name = "tiny_a"
+description = "a fast blade onto an anvil on a short coarse stalk"
+[stalk]
+length_mm = 10
+particle_radius_mm = 0.45
+[scenario]
+max_time_ms = 6
+settle_ms = 0.5
+observe_after_severance_ms = 1
+[[tools]]
+name = "blade"
+[tools.mesh]
+generator = "straight_blade"
+width_mm = 8
+height_mm = 6
+[tools.world_from_tool]
+translation_mm = [5, 0, 2.04]
+[tools.motion]
+type = "linear"
+direction = [0, 0, -1]
+speed_mm_per_s = 1000
+delay = 0.001
+distance_mm = 3.88
+[[tools]]
+name = "anvil"
+[tools.mesh]
+generator = "anvil"
+length_mm = 4
+width_mm = 10
+thickness_mm = 2
+top_z_mm = -1.84
+[tools.world_from_tool]
+translation_mm = [5, 0, 0]
+TOML
+sed -e 's/tiny_a/tiny_b/' -e 's/speed_mm_per_s = 1000/speed_mm_per_s = 800/' "$out/tiny_a.toml" > "$out/tiny_b.toml"
+"$tool" compare "$out/tiny_a.toml" "$out/tiny_b.toml" -j 2 --frames 1 --out "$out/cmp" > "$out/clog" 2>&1 || { cat "$out/clog"; exit 1; }
+[ "$(wc -l < "$out/cmp/results.csv")" = 3 ] || { cat "$out/cmp/results.csv"; exit 1; }
+head -1 "$out/cmp/results.csv" | grep -q '^rank,design,severed,time_at_severance_ms,travel_at_severance_mm,peak_cutting_force_N'
+grep -q 'Ranking rule: severed first' "$out/cmp/report.md"
+grep -q "wrote $out/cmp (results.csv, report.md" "$out/clog"
+ls "$out"/cmp/designs/tiny_a_*/summary.json "$out"/cmp/designs/tiny_b_*/series.csv > /dev/null
+"$tool" compare "$out/tiny_a.toml" "$out/tiny_b.toml" -j 2 --frames 1 --out "$out/cmp" > "$out/clog2" 2>&1 || { cat "$out/clog2"; exit 1; }
+grep -c "already done in" "$out/clog2" | grep -q 2 || { cat "$out/clog2"; exit 1; }
+sed -e 's/^width_mm = 8/width_mm = -8/' "$out/tiny_a.toml" > "$out/bad_design.toml"
+if "$tool" compare "$out/bad_design.toml" --out "$out/cmpbad" > "$out/cbad" 2>&1; then echo "bad design accepted"; exit 1; fi
+grep -q "bad_design.toml:tools\[0\].mesh.width_mm" "$out/cbad" || { cat "$out/cbad"; exit 1; }
+if "$tool" pick "$out/tiny_a.toml" --grip-force-n 3 --out "$out/pbad" > "$out/pbad.log" 2>&1; then echo "grip force without a gripper accepted"; exit 1; fi
+grep -q -- "--grip-force-n: design 'tiny_a' has no gripper" "$out/pbad.log" || { cat "$out/pbad.log"; exit 1; }
 echo "cli smoke: ok"
