@@ -25,6 +25,8 @@ gnuplot <<GP
 set terminal pngcairo size 1100,450 font ",11"
 set output "$dir/sanity.png"
 set multiplot layout 1,2 title "picking pose: mean +- SD over packings"
+set termoption noenhanced
+set offsets 0.6, 0.6, 0, 0
 set style fill solid 0.6 border -1
 set boxwidth 0.6
 set grid ytics
