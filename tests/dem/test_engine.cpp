@@ -80,41 +80,62 @@ TEST(Engine, UndampedBondedLatticeConservesEnergy) {
               "(drift %.1e)\n", fine, coarse, drift);
 }
 
+// A weak stalk (bonds break on the way) in the bending rig with a fast probe: the state after 1500 steps.
+struct RigRun {
+  std::uint64_t hash = 0;
+  std::size_t breaks = 0;
+  std::int64_t rebuilds = 0;
+  double max_skin = 0.0;  // [m] the largest Verlet skin over the run
+};
+const StalkModel& weak_stalk() {
+  static const StalkModel stalk = [] {
+    StalkSpec spec;
+    spec.length = 20e-3;
+    spec.bond.tensile_strength = 3e6;
+    spec.bond.shear_strength = 3e6;
+    return build_stalk(spec);
+  }();
+  return stalk;
+}
+RigRun run_weak_rig(lab::RigGeometry geometry, double skin = 0.0) {
+  const StalkModel& stalk = weak_stalk();
+  SimulationSettings set;
+  set.time_step.max_relative_speed = 2.0;
+  set.local_damping = 0.1;
+  set.skin = skin;
+  Simulation sim(stalk.model, set);
+  lab::ThreePointRigSpec rig;
+  rig.span = 14e-3;
+  rig.material = stalk.tool_material;
+  lab::LoadProfile profile;
+  profile.speed = 2.0;
+  profile.ramp = 0.0;
+  const lab::ThreePointRig r = lab::make_three_point_rig(sim, rig, profile, geometry);
+  sim.initialize();
+  RigRun out;
+  for (int k = 0; k < 1500; ++k) {
+    if (r.driver.before_step) r.driver.before_step((k + 0.5) * sim.dt());
+    sim.step();
+    out.max_skin = std::max(out.max_skin, sim.skin());
+  }
+  out.hash = sim.state_hash();
+  out.breaks = sim.breaks().size();
+  out.rebuilds = sim.neighbor_rebuilds();
+  return out;
+}
+
 // The same state hash after N steps of the bending rig on 1 and on 2 threads, with bonds breaking on the way
 // (weak bonds, fast probe) so that the break path is covered too.
 TEST(Engine, StateHashDoesNotDependOnThreadCount) {
-  StalkSpec spec;
-  spec.length = 20e-3;
-  spec.bond.tensile_strength = 3e6;
-  spec.bond.shear_strength = 3e6;
-  const StalkModel stalk = build_stalk(spec);
-  auto run = [&](int threads, lab::RigGeometry geometry) {
-    omp_set_num_threads(threads);
-    SimulationSettings set;
-    set.time_step.max_relative_speed = 2.0;
-    set.local_damping = 0.1;
-    Simulation sim(stalk.model, set);
-    lab::ThreePointRigSpec rig;
-    rig.span = 14e-3;
-    rig.material = stalk.tool_material;
-    lab::LoadProfile profile;
-    profile.speed = 2.0;
-    profile.ramp = 0.0;
-    const lab::ThreePointRig r = lab::make_three_point_rig(sim, rig, profile, geometry);
-    sim.initialize();
-    for (int k = 0; k < 1500; ++k) {
-      if (r.driver.before_step) r.driver.before_step((k + 0.5) * sim.dt());
-      sim.step();
-    }
-    return std::make_pair(sim.state_hash(), sim.breaks().size());
-  };
   const int saved = omp_get_max_threads();
   for (const auto geometry : {lab::RigGeometry::kWalls, lab::RigGeometry::kMesh}) {
-    const auto one = run(1, geometry);
-    const auto two = run(2, geometry);
-    EXPECT_GT(one.second, 0u) << "the run should break bonds (" << lab::to_string(geometry) << " rig)";
-    EXPECT_EQ(one.second, two.second) << lab::to_string(geometry);
-    EXPECT_EQ(one.first, two.first) << lab::to_string(geometry);
+    omp_set_num_threads(1);
+    const RigRun one = run_weak_rig(geometry);
+    omp_set_num_threads(2);
+    const RigRun two = run_weak_rig(geometry);
+    EXPECT_GT(one.breaks, 0u) << "the run should break bonds (" << lab::to_string(geometry) << " rig)";
+    EXPECT_EQ(one.breaks, two.breaks) << lab::to_string(geometry);
+    EXPECT_EQ(one.hash, two.hash) << lab::to_string(geometry);
   }
   omp_set_num_threads(saved);
 }
@@ -123,40 +144,14 @@ TEST(Engine, StateHashDoesNotDependOnThreadCount) {
 // probe gives the same state hash with the default skin (which grows with the fastest particle) and with a skin
 // of a whole particle radius; the fast run also shows the skin growing.
 TEST(Engine, StateHashDoesNotDependOnTheSkin) {
-  StalkSpec spec;
-  spec.length = 20e-3;
-  spec.bond.tensile_strength = 3e6;
-  spec.bond.shear_strength = 3e6;
-  const StalkModel stalk = build_stalk(spec);
-  auto run = [&](double skin, double* max_skin) {
-    SimulationSettings set;
-    set.time_step.max_relative_speed = 2.0;
-    set.local_damping = 0.1;
-    set.skin = skin;
-    Simulation sim(stalk.model, set);
-    lab::ThreePointRigSpec rig;
-    rig.span = 14e-3;
-    rig.material = stalk.tool_material;
-    lab::LoadProfile profile;
-    profile.speed = 2.0;
-    profile.ramp = 0.0;
-    const lab::ThreePointRig r = lab::make_three_point_rig(sim, rig, profile, lab::RigGeometry::kMesh);
-    sim.initialize();
-    for (int k = 0; k < 1500; ++k) {
-      if (r.driver.before_step) r.driver.before_step((k + 0.5) * sim.dt());
-      sim.step();
-      if (max_skin) *max_skin = std::max(*max_skin, sim.skin());
-    }
-    return std::make_tuple(sim.state_hash(), sim.breaks().size(), sim.neighbor_rebuilds());
-  };
-  double grown = 0.0;
-  const auto base = run(0.0, &grown);
-  const auto wide = run(spec.particle_radius, nullptr);
-  EXPECT_GT(std::get<1>(base), 0u);
-  EXPECT_EQ(std::get<1>(base), std::get<1>(wide));
-  EXPECT_EQ(std::get<0>(base), std::get<0>(wide));
-  EXPECT_LT(std::get<2>(wide), std::get<2>(base));  // fewer rebuilds with the wide skin
-  EXPECT_GT(grown, 0.25 * spec.particle_radius * (1.0 + 1e-9)) << "the 2 m/s probe should widen the skin";
+  const double r = weak_stalk().spec.particle_radius;
+  const RigRun base = run_weak_rig(lab::RigGeometry::kMesh);
+  const RigRun wide = run_weak_rig(lab::RigGeometry::kMesh, r);
+  EXPECT_GT(base.breaks, 0u);
+  EXPECT_EQ(base.breaks, wide.breaks);
+  EXPECT_EQ(base.hash, wide.hash);
+  EXPECT_LT(wide.rebuilds, base.rebuilds);  // fewer rebuilds with the wide skin
+  EXPECT_GT(base.max_skin, 0.25 * r * (1.0 + 1e-9)) << "the 2 m/s probe should widen the skin";
 }
 
 // A free sphere spinning at constant omega turns by |omega| t about omega: the orientation follows the exact

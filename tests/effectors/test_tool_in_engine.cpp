@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 
 #include "dem/simulation.h"
 #include "effectors/tool.h"
@@ -10,8 +11,9 @@
 namespace stalklab::effectors {
 namespace {
 
-TEST(ToolInEngine, TomlToolMovesAndPushesAParticle) {
-  const char* toml = R"(
+// A 10 x 10 mm steel plate (top face at z = 0) moving up at `speed_mm_per_s`, described in TOML.
+Tool lifter(int speed_mm_per_s) {
+  const std::string toml = R"(
 name = "lifter"
 material = "steel"
 [mesh]
@@ -21,10 +23,12 @@ max_mm = [5, 5, 0]
 [motion]
 type = "linear"
 direction = [0, 0, 1]
-speed_mm_per_s = 200
-)";
-  const ToolSpec spec = parse_tool_toml(toml, "lifter.toml", ".");
-  const Tool tool = build_tool(spec);
+speed_mm_per_s = )" + std::to_string(speed_mm_per_s) + "\n";
+  return build_tool(parse_tool_toml(toml, "lifter.toml", "."));
+}
+
+TEST(ToolInEngine, TomlToolMovesAndPushesAParticle) {
+  const Tool tool = lifter(200);
   dem::ModelBuilder b;
   const auto grain = b.add_material({"stalk", 867.5, 3.25e8, 0.26});
   const auto steel = b.add_material({"steel", 7850.0, 2.06e11, 0.30});
@@ -53,19 +57,7 @@ speed_mm_per_s = 200
 // a constant force -F0 z; once the impact has rung down the plate's power is F0 v, so its work over [t0, t1] is
 // F0 v (t1 - t0).
 TEST(ToolInEngine, ToolWorkIsForceTimesVelocityUnderAPrescribedLoad) {
-  const char* toml = R"(
-name = "lifter"
-material = "steel"
-[mesh]
-generator = "box"
-min_mm = [-5, -5, -1]
-max_mm = [5, 5, 0]
-[motion]
-type = "linear"
-direction = [0, 0, 1]
-speed_mm_per_s = 50
-)";
-  const Tool tool = build_tool(parse_tool_toml(toml, "lifter.toml", "."));
+  const Tool tool = lifter(50);
   dem::ModelBuilder b;
   const auto grain = b.add_material({"stalk", 867.5, 3.25e8, 0.26});
   const auto steel = b.add_material({"steel", 7850.0, 2.06e11, 0.30});
