@@ -15,7 +15,6 @@
 namespace stalklab::lab {
 namespace {
 
-Eigen::Vector3d to_eigen(const dem::Vec3& v) { return {v.x, v.y, v.z}; }
 dem::Vec3 to_vec3(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 
 // A stalk–tool interaction for a tool material that brings none: the paper's stalk–steel values.
