@@ -160,9 +160,10 @@ int run_pick_command(const PickOptions& opt) {
       std::printf("grip: the set force %.2f N was never reached\n", r.grip_force_set);
   }
   if (r.fruit_held)
-    std::printf("fruit %s: mean support %.3f N (%.0f %% of its weight) over %.2f ms after severance; it moved %.1f um "
-                "down (free fall: %.1f um)\n", *r.fruit_held ? "HELD" : "DROPPED", r.fruit_support_mean,
-                100.0 * r.fruit_support_mean / r.fruit_weight, r.observed_after_severance * 1e3, r.fruit_fall * 1e6,
+    std::printf("fruit %s: support up to %.3f N (%.0f %% of its weight) in the second half of the %.2f ms after "
+                "severance, mean %.3f N; it moved %.1f um down (free fall: %.1f um)\n", *r.fruit_held ? "HELD" : "DROPPED",
+                r.fruit_support_late_max, 100.0 * r.fruit_support_late_max / r.fruit_weight,
+                r.observed_after_severance * 1e3, r.fruit_support_mean, r.fruit_fall * 1e6,
                 0.5 * spec.gravity * r.observed_after_severance * r.observed_after_severance * 1e6);
 
   nlohmann::json summary = r.summary(spec);

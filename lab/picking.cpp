@@ -333,14 +333,20 @@ PickingResult run_picking(const PickingSpec& spec, const PickingObserver& observ
     res.observed_after_severance = T;
     res.fruit_fall = res.curve.back().fruit_drop - drop_at_severance;
     double sum = 0.0;
-    int k = 0;
-    for (const auto& p : res.curve)
-      if (p.time > res.time_at_severance) {
-        sum += p.fruit_support;
-        ++k;
+    int k = 0, late = 0;
+    const double half = res.time_at_severance + 0.5 * T;
+    for (const auto& p : res.curve) {
+      if (p.time <= res.time_at_severance) continue;
+      sum += p.fruit_support;
+      ++k;
+      if (p.time >= half) {
+        res.fruit_support_late_max = late == 0 ? p.fruit_support : std::max(res.fruit_support_late_max, p.fruit_support);
+        ++late;
       }
+    }
     res.fruit_support_mean = k > 0 ? sum / k : 0.0;
-    if (T > 0.0 && k > 0 && res.fruit_weight > 0.0) res.fruit_held = res.fruit_support_mean >= 0.5 * res.fruit_weight;
+    if (T > 0.0 && late > 0 && res.fruit_weight > 0.0)
+      res.fruit_held = res.fruit_support_late_max >= 0.5 * res.fruit_weight;
   }
   for (const auto& b : sim.breaks()) ++res.broken_by_mode[dem::to_string(b.mode)];
   res.broken_bonds = static_cast<int>(sim.breaks().size());
@@ -400,6 +406,7 @@ nlohmann::json PickingResult::summary(const PickingSpec& spec) const {
   j["grip_slip_max_m"] = opt(grip, slip_max);
   j["fruit_held"] = fruit_held ? json(*fruit_held) : json(nullptr);
   j["fruit_support_mean_after_severance_N"] = opt(fruit_held.has_value(), fruit_support_mean);
+  j["fruit_support_late_max_N"] = opt(fruit_held.has_value(), fruit_support_late_max);
   j["fruit_fall_after_severance_m"] = opt(fruit_held.has_value(), fruit_fall);
   j["settle_time_s"] = spec.with_fruit ? json(spec.settle_time) : json(nullptr);
   j["observed_after_severance_s"] = opt(severed, observed_after_severance);

@@ -11,11 +11,13 @@
 //
 // The fruit's weight is brought onto the stalk quasi-statically before the fruit body is placed (settle_time).
 // A run ends `observe_after_severance` after the stalk is severed (lab/severance.h), or at max_time. After
-// severance the fruit is held when the mean force supporting it over that window (the stalk's pull and any
-// gripper pad's push, along +x) is at least half its weight, and dropped otherwise. By the fruit's momentum
-// balance that mean is m g + m dv / T: a fruit in free fall gets none (its loose piece of stalk falls with it),
-// a held one oscillates about m g once the cut releases the stalk's stored tension; the window should span at
-// least one period of that oscillation (a few ms for a gripped stalk segment).
+// severance the fruit is held when, in the second half of that window, the force supporting it (the stalk's pull
+// and any gripper pad's push, along +x) reaches half its weight. A fruit in free fall gets none (its loose piece
+// of stalk falls with it). A held one oscillates about m g once the cut releases the stalk's stored tension, and
+// comes back above half its weight within each period, whatever the phase the cut met. The window's first half
+// is left out, because there the released tension can still pull a falling fruit. So the window should span at
+// least half a period of that oscillation: a few ms for a gripped stalk segment. The mean support over the
+// window is reported beside it.
 #pragma once
 
 #include <functional>
@@ -128,6 +130,7 @@ struct PickingResult {
   double slip_max = 0.0;                 // [m] largest |slip| after the grip holds
   std::optional<bool> fruit_held;        // after severance; empty: no fruit or not severed
   double fruit_support_mean = 0.0;       // [N] mean support over the window after severance
+  double fruit_support_late_max = 0.0;   // [N] largest support in the window's second half (the criterion)
   double fruit_fall = 0.0;               // [m] fall over that window (g T^2 / 2 in free fall)
   double observed_after_severance = 0.0; // [s] the window actually run
   int particles = 0, bonds = 0, attached = 0, vine_fixed = 0;

@@ -113,12 +113,13 @@ TEST(Picking, GripHoldsAtItsForceLimitAndTheFruitIsHeldOrDropped) {
   ASSERT_GE(held.grip_hold_time, 0.0);
   EXPECT_NEAR(held.grip_force_mean / 4.0, 1.0, 0.05);  // within 5 % of the limit over the whole hold
   ASSERT_TRUE(held.fruit_held.has_value());
-  EXPECT_TRUE(*held.fruit_held) << "mean support " << held.fruit_support_mean << " N";
+  EXPECT_TRUE(*held.fruit_held) << "late support " << held.fruit_support_late_max << " N";
   const PickingResult dropped = run_picking(parse(small_design(3.88, false)).spec);
   ASSERT_TRUE(dropped.severed);
   ASSERT_TRUE(dropped.fruit_held.has_value());
-  EXPECT_FALSE(*dropped.fruit_held) << "mean support " << dropped.fruit_support_mean << " N";
+  EXPECT_FALSE(*dropped.fruit_held) << "late support " << dropped.fruit_support_late_max << " N";
   EXPECT_LT(dropped.fruit_support_mean, 0.25 * dropped.fruit_weight);
+  EXPECT_LT(dropped.fruit_support_late_max, 0.25 * dropped.fruit_weight);
   // In free fall the fruit falls g T^2 / 2 over the window (its loose piece of stalk falls with it).
   const double T = dropped.observed_after_severance;
   EXPECT_GT(dropped.fruit_fall, 0.5 * 0.5 * 9.81 * T * T);
@@ -150,7 +151,7 @@ drive = "mirrored"
   EXPECT_NEAR(r.grip_force_mean / 5.0, 1.0, 0.10);
   ASSERT_TRUE(r.severed);
   ASSERT_TRUE(r.fruit_held.has_value());
-  EXPECT_TRUE(*r.fruit_held) << "mean support " << r.fruit_support_mean << " N";
+  EXPECT_TRUE(*r.fruit_held) << "late support " << r.fruit_support_late_max << " N";
 }
 
 TEST(Picking, EnergyIsTheMovingToolsWorkAndSummaryKeysCarryUnits) {
