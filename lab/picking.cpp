@@ -116,11 +116,10 @@ PickingResult run_picking(const PickingSpec& spec, const PickingObserver& observ
   res.particles = stalk.stats.particles;
   res.bonds = stalk.stats.bonds;
   res.stalk = stalk.stats;
-  double x_lo = std::numeric_limits<double>::max(), x_hi = -x_lo, surf_lo = x_lo;
+  double x_lo = std::numeric_limits<double>::max(), x_hi = -x_lo;
   for (int i = 0; i < n; ++i) {
     x_lo = std::min(x_lo, s.position[i].x);
     x_hi = std::max(x_hi, s.position[i].x);
-    surf_lo = std::min(surf_lo, s.position[i].x - model.radius[i]);
   }
   // The vine end is held: those particles keep their (zero) velocity.
   std::vector<int> vine;
@@ -166,12 +165,15 @@ PickingResult run_picking(const PickingSpec& spec, const PickingObserver& observ
     res.attached = static_cast<int>(attached.size());
     res.fruit_weight = spec.fruit.mass * spec.gravity;
   }
+  auto fruit_centre_now = [&] {  // where the fruit's surface touches the stalk end as the particles are now
+    double lo = std::numeric_limits<double>::max();
+    for (int i = 0; i < n; ++i) lo = std::min(lo, s.position[i].x - model.radius[i]);
+    return Eigen::Vector3d(lo - spec.fruit.semi_axes.x(), 0.0, 0.0);
+  };
   auto place_fruit = [&] {
     effectors::FruitSpec f = spec.fruit;
     f.gravity = Eigen::Vector3d(-spec.gravity, 0.0, 0.0);
-    double lo = std::numeric_limits<double>::max();
-    for (int i = 0; i < n; ++i) lo = std::min(lo, s.position[i].x - model.radius[i]);
-    f.world_from_fruit = geometry::RigidTransform::from_translation({lo - f.semi_axes.x(), 0.0, 0.0});
+    f.world_from_fruit = geometry::RigidTransform::from_translation(fruit_centre_now());
     if (!(f.attach_stiffness > 0.0))
       f.attach_stiffness = spec.stalk.bond.normal_stiffness * 3.14159265358979323846 * spec.stalk.bond.radius *
                            spec.stalk.bond.radius;
@@ -298,10 +300,8 @@ PickingResult run_picking(const PickingSpec& spec, const PickingObserver& observ
         info.fruit_centre = fruit->position();
         info.fruit_semi_axes = spec.fruit.semi_axes;
       } else if (spec.with_fruit) {  // settling: drawn where it will be placed
-        double lo = std::numeric_limits<double>::max();
-        for (int i = 0; i < n; ++i) lo = std::min(lo, s.position[i].x - model.radius[i]);
         info.has_fruit = true;
-        info.fruit_centre = Eigen::Vector3d(lo - spec.fruit.semi_axes.x(), 0.0, 0.0);
+        info.fruit_centre = fruit_centre_now();
         info.fruit_semi_axes = spec.fruit.semi_axes;
       }
       observer.step(sim, info, last);
