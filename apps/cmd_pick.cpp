@@ -11,13 +11,13 @@
 
 #include "apps/commands.h"
 #include "apps/compare.h"
+#include "apps/frames.h"
 #include "apps/output.h"
 #include "apps/process_pool.h"
 #include "apps/protocol_output.h"
 #include "lab/design_file.h"
 #include "lab/picking.h"
 #include "render/frame_recorder.h"
-#include "render/renderer.h"
 #include "render/snapshot.h"
 
 namespace stalklab::app {
@@ -88,23 +88,8 @@ int run_pick_command(const PickOptions& opt) {
     std::printf("QUICK preview: stalk particles of %.2f mm (bond radius and stiffness scaled, lab::coarsened_stalk), "
                 "not the calibrated resolution\n", kQuickParticleRadius * 1e3);
 
-  std::unique_ptr<render::FrameRecorder> recorder;
-  if (opt.frames.enabled()) {
-    render::RenderSettings look;
-    look.camera = render::parse_camera_preset(opt.frames.camera);
-    look.color_by = render::parse_color_by(opt.frames.color_by);
-    look.cutaway = opt.frames.cutaway;
-    look.width = opt.frames.width;
-    look.height = opt.frames.height;
-    look.validate();
-    const render::FrameSchedule schedule =
-        opt.frames.frames > 0 ? render::FrameSchedule::frames_over_time(opt.frames.frames, spec.max_time)
-                              : render::FrameSchedule::every_travel(opt.frames.every_mm * 1e-3);
-    recorder = std::make_unique<render::FrameRecorder>(out.string(), schedule, look);
-    if (!render::rendering_available())
-      std::printf("frames: %s; writing snapshots and ParaView files only\n",
-                  render::rendering_unavailable_reason().c_str());
-  }
+  const std::unique_ptr<render::FrameRecorder> recorder =
+      make_frame_recorder(out.string(), opt.frames, spec.max_time, /*over_time=*/true);
   lab::PickingObserver obs;
   obs.progress = [](double f, const lab::PickingResult& r) {
     const double force = r.curve.empty() ? 0.0 : r.curve.back().cut_force;

@@ -20,6 +20,12 @@ struct FrameOptions {
   bool enabled() const { return frames > 0 || every_mm > 0.0; }
 };
 
+// The recorder the options ask for, or null when they ask for none: `--frames N` spread over `run_length` (tool
+// travel [m], or the run's duration [s] when `over_time`), `--frame-every-mm X` over the tool travel. Refuses both
+// at once; says when rendering is unavailable (snapshots and ParaView files are still written).
+std::unique_ptr<render::FrameRecorder> make_frame_recorder(const std::string& out, const FrameOptions& opt,
+                                                           double run_length, bool over_time);
+
 // Frames of one run into OUT (frames/, snapshots/, vtk/). Inactive when the options ask for none.
 class RunFrames {
  public:
