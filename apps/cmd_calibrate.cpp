@@ -365,10 +365,11 @@ SettingResult calibrate_setting(const CalibrateOptions& opt, bool feedback, cons
      << " (not used above): " << bond_line(bond) << "\n\n| test | mean | SD | 95 % CI of the mean | target | error | "
      << "tolerance | passed | packings for a CI within the tolerance |\n|---|---|---|---|---|---|---|---|---|\n";
   R.passed = true;
+  lab::VerificationResult verified[2];
   for (CalibTest t : {CalibTest::kBending, CalibTest::kShear}) {
     if ((t == CalibTest::kBending && !do_bend) || (t == CalibTest::kShear && !do_shear)) continue;
     const double target = t == CalibTest::kBending ? lab::kPaperBendingStrength : lab::kPaperShearForce;
-    const double tol = t == CalibTest::kBending ? 0.02 : 0.03;
+    const double tol = t == CalibTest::kBending ? lab::kBendingTolerance : lab::kShearTolerance;
     std::printf("\n[%s] verification, %s, %d packings\n", tag.c_str(), lab::to_string(t), opt.verify_seeds);
     std::fflush(stdout);
     const lab::VerificationResult v = lab::verify(t, bond, feedback, vseeds, target, tol, run);
@@ -387,6 +388,26 @@ SettingResult calibrate_setting(const CalibrateOptions& opt, bool feedback, cons
     md << b;
     R.passed = R.passed && v.passed;
     (t == CalibTest::kBending ? R.verified_bending : R.verified_shear) = v.passed;
+    verified[t == CalibTest::kBending ? 0 : 1] = v;
+  }
+  if (do_bend && do_shear) {
+    // Whether a common strength factor could close both errors: the ratio of the two means decides it.
+    const lab::VerificationResult& vb = verified[0];
+    const lab::VerificationResult& vs = verified[1];
+    const lab::StrengthScalingBound sb =
+        lab::strength_scaling_bound(vb.mean, vb.target, vb.tolerance, vs.mean, vs.target, vs.tolerance);
+    R.json["strength_scaling_bound"] = sb.to_json();
+    char b[900];
+    std::snprintf(b, sizeof b,
+                  "bending / shear of the means: %.4g MPa/N (the targets: %.4g MPa/N). Scaling sigma_max and "
+                  "tau_max together moves both tests alike, so at best (x%.3f) it leaves %+.1f %% / %+.1f %%; "
+                  "both tolerances are in reach only for a ratio in [%.4g, %.4g] MPa/N: %s",
+                  sb.ratio * 1e-6, sb.target_ratio * 1e-6, sb.best_scale, 100 * (sb.best_scale * vb.mean / vb.target - 1),
+                  100 * (sb.best_scale * vs.mean / vs.target - 1), sb.ratio_low * 1e-6, sb.ratio_high * 1e-6,
+                  sb.reachable ? "in reach" : "out of reach by the strengths alone (the ratio itself has to move; "
+                                              "see docs/calibration/bond_ratio_study.md)");
+    std::printf("[%s] %s\n", tag.c_str(), b);
+    md << "\nStrength scaling: " << b << ".\n";
   }
   if (opt.check_rate) {
     md << "\nLoading-rate check (seed 1, half the loading speed):";
@@ -559,6 +580,12 @@ int run_validate_command(const ValidateOptions& opt) {
   j["F_shear_max_target_N"] = lab::kPaperShearForce;
   j["sigma_c_relative_error"] = bm / lab::kPaperBendingStrength - 1.0;
   j["F_shear_max_relative_error"] = sm / lab::kPaperShearForce - 1.0;
+  // What a common strength factor could reach from here (null when a mean is not positive, e.g. no blade force).
+  j["strength_scaling_bound"] =
+      bm > 0.0 && sm > 0.0 ? nlohmann::json(lab::strength_scaling_bound(bm, lab::kPaperBendingStrength, lab::kBendingTolerance,
+                                                                        sm, lab::kPaperShearForce, lab::kShearTolerance)
+                                                 .to_json())
+                           : nlohmann::json(nullptr);
   j["sigma_c_values_Pa"] = bend;
   j["F_shear_max_values_N"] = shear;
   j["seeds"] = opt.seeds;

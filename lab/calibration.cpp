@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <stdexcept>
+#include <string>
 
 #include <Eigen/Dense>
 #include <boost/math/distributions/students_t.hpp>
@@ -335,6 +337,47 @@ nlohmann::json VerificationResult::to_json() const {
   return {{"test", to_string(test)}, {"target", target}, {"tolerance", tolerance}, {"seeds", seeds},
           {"values", values}, {"mean", mean}, {"sd", sd}, {"relative_error", relative_error}, {"passed", passed},
           {"ci95_relative", number_or_null(ci95_relative)}, {"packings_for_tolerance", packings_for_tolerance}};
+}
+
+StrengthScalingBound strength_scaling_bound(double bending_mean, double bending_target, double bending_tolerance,
+                                            double shear_mean, double shear_target, double shear_tolerance) {
+  const auto positive = [](double v, const char* what) {
+    if (!(v > 0.0) || !std::isfinite(v))
+      throw std::invalid_argument(std::string("strength_scaling_bound: ") + what + " = " + std::to_string(v) +
+                                  " (valid: a positive finite number)");
+  };
+  const auto fraction = [](double v, const char* what) {
+    if (!(v >= 0.0 && v < 1.0))
+      throw std::invalid_argument(std::string("strength_scaling_bound: ") + what + " = " + std::to_string(v) +
+                                  " (valid: 0 <= tolerance < 1)");
+  };
+  positive(bending_mean, "bending mean");
+  positive(bending_target, "bending target");
+  positive(shear_mean, "shear mean");
+  positive(shear_target, "shear target");
+  fraction(bending_tolerance, "bending tolerance");
+  fraction(shear_tolerance, "shear tolerance");
+  const double a = bending_mean / bending_target, b = shear_mean / shear_target;
+  StrengthScalingBound r;
+  r.ratio = bending_mean / shear_mean;
+  r.target_ratio = bending_target / shear_target;
+  r.best_scale = 2.0 / (a + b);
+  r.best_error = std::abs(a - b) / (a + b);
+  r.ratio_low = r.target_ratio * (1.0 - bending_tolerance) / (1.0 + shear_tolerance);
+  r.ratio_high = r.target_ratio * (1.0 + bending_tolerance) / (1.0 - shear_tolerance);
+  r.scale_low = std::max((1.0 - bending_tolerance) / a, (1.0 - shear_tolerance) / b);
+  r.scale_high = std::min((1.0 + bending_tolerance) / a, (1.0 + shear_tolerance) / b);
+  r.reachable = r.scale_low <= r.scale_high;
+  return r;
+}
+
+nlohmann::json StrengthScalingBound::to_json() const {
+  nlohmann::json j = {{"ratio_Pa_per_N", ratio},       {"target_ratio_Pa_per_N", target_ratio},
+                      {"best_scale", best_scale},     {"best_relative_error", best_error},
+                      {"ratio_low_Pa_per_N", ratio_low}, {"ratio_high_Pa_per_N", ratio_high},
+                      {"reachable", reachable}};
+  if (reachable) j["scales"] = {scale_low, scale_high};
+  return j;
 }
 
 }  // namespace stalklab::lab

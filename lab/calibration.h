@@ -172,6 +172,33 @@ VerificationResult verify(CalibTest test, const dem::BondParams& bond, bool torq
                           const std::vector<std::uint64_t>& seeds, double target, double tolerance,
                           const Executor& run);
 
+// The calibration's acceptance tolerances on the paper's two means (issue: bending within 2 %, shear within 3 %).
+inline constexpr double kBendingTolerance = 0.02;
+inline constexpr double kShearTolerance = 0.03;
+
+// What scaling sigma_max and tau_max together can reach when both tests are verified.
+//
+// Both protocols end in bond breaks, so a common strength factor s multiplies both responses alike (measured:
+// docs/calibration/bond_ratio_study.md). With a = bending mean / target and b = shear mean / target, the errors
+// after scaling are s a - 1 and s b - 1. Their largest magnitude is smallest at s = 2 / (a + b), where both equal
+// +-(a - b) / (a + b): the ratio q = bending / shear of the means against the targets' q*, e = |q - q*| / (q + q*).
+// Both tolerances can be met by some s exactly when [(1 - t_a) / a, (1 + t_a) / a] and [(1 - t_b) / b,
+// (1 + t_b) / b] overlap, that is when q / q* lies in [(1 - t_a) / (1 + t_b), (1 + t_a) / (1 - t_b)].
+struct StrengthScalingBound {
+  double ratio = 0.0;           // q: bending mean / shear mean (Pa/N)
+  double target_ratio = 0.0;    // q*: bending target / shear target
+  double best_scale = 0.0;      // s = 2 / (a + b)
+  double best_error = 0.0;      // e: |error| of both tests at best_scale
+  double ratio_low = 0.0, ratio_high = 0.0;  // the q range in which both tolerances are reachable
+  bool reachable = false;       // some s meets both tolerances
+  double scale_low = 0.0, scale_high = 0.0;  // those s (valid only when reachable)
+  nlohmann::json to_json() const;
+};
+
+// Throws std::invalid_argument unless the means and targets are positive and the tolerances lie in [0, 1).
+StrengthScalingBound strength_scaling_bound(double bending_mean, double bending_target, double bending_tolerance,
+                                            double shear_mean, double shear_target, double shear_tolerance);
+
 // Mean and sample standard deviation (0 for fewer than two values).
 void mean_sd(const std::vector<double>& v, double& mean, double& sd);
 

@@ -124,4 +124,18 @@ if "$tool" compare "$out/bad_design.toml" --out "$out/cmpbad" > "$out/cbad" 2>&1
 grep -q "bad_design.toml:tools\[0\].mesh.width_mm" "$out/cbad" || { cat "$out/cbad"; exit 1; }
 if "$tool" pick "$out/tiny_a.toml" --grip-force-n 3 --out "$out/pbad" > "$out/pbad.log" 2>&1; then echo "grip force without a gripper accepted"; exit 1; fi
 grep -q -- "--grip-force-n: design 'tiny_a' has no gripper" "$out/pbad.log" || { cat "$out/pbad.log"; exit 1; }
+# validate: both tests on a coarse stalk over two packings, one JSON object with the issue's keys and the
+# strength-scaling bound; a rerun reuses the four runs
+printf '[stalk]\nlength_mm = 34\nparticle_radius_mm = 0.6\npacking = "random"\n[bond]\nradius_mm = 0.5\n' > "$out/coarse.toml"
+"$tool" validate --stalk "$out/coarse.toml" --seeds 2 -j 2 --out "$out/val" --json > "$out/val.json" 2> "$out/val.err" ||
+  { cat "$out/val.err"; exit 1; }
+for key in sigma_c_Pa sigma_c_sd_Pa F_shear_max_N F_shear_max_sd_N strength_scaling_bound best_relative_error reachable; do
+  grep -q "\"$key\": " "$out/val.json" || { echo "validate: no $key"; cat "$out/val.json"; exit 1; }
+done
+grep -q '"sigma_c_sd_Pa": null' "$out/val.json" && { echo "validate: two packings gave no SD"; exit 1; }
+cmp -s "$out/val.json" "$out/val/validate.json" || { echo "validate: stdout and validate.json differ"; exit 1; }
+"$tool" validate --stalk "$out/coarse.toml" --seeds 2 -j 2 --out "$out/val" --json > "$out/val2.json" 2> "$out/val2.err"
+if grep -q "done in" "$out/val2.err"; then echo "validate: the rerun ran again"; cat "$out/val2.err"; exit 1; fi
+[ "$(ls -d "$out"/val/runs/*/ | wc -l)" = 4 ] || { ls "$out/val/runs"; exit 1; }
+cmp -s "$out/val.json" "$out/val2.json" || { echo "validate: the rerun changed the result"; exit 1; }
 echo "cli smoke: ok"

@@ -2,6 +2,7 @@
 // parameter file (lab/stalk_params.h).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <string>
@@ -186,6 +187,61 @@ TEST(Calibration, VerificationPassesAndFailsOnTheTolerance) {
   const VerificationResult one = verify(CalibTest::kShear, b, true, {1}, f, 0.03, run);
   EXPECT_TRUE(std::isnan(one.ci95_relative));
   EXPECT_EQ(one.packings_for_tolerance, 0);
+}
+
+// The best a common strength factor can do, against a scan over the factor.
+TEST(Calibration, StrengthScalingBoundIsTheMinimaxOfACommonFactor) {
+  const double sb_t = 6.75e6, fs_t = 8.62, tb = 0.02, ts = 0.03;
+  const auto scan = [&](double bm, double fm, double& best, double& lo, double& hi) {
+    best = 1e9;
+    lo = 1e9;
+    hi = -1e9;
+    for (int k = 0; k <= 400000; ++k) {
+      const double s = 0.2 + 2.8 * k / 400000.0;
+      const double eb = s * bm / sb_t - 1.0, es = s * fm / fs_t - 1.0;
+      best = std::min(best, std::max(std::abs(eb), std::abs(es)));
+      if (std::abs(eb) <= tb && std::abs(es) <= ts) {
+        lo = std::min(lo, s);
+        hi = std::max(hi, s);
+      }
+    }
+  };
+  // The committed set's verification means (seeds 1-3): far from the targets' ratio.
+  const StrengthScalingBound far = strength_scaling_bound(4.485e6, sb_t, tb, 11.05, fs_t, ts);
+  const double q = 4.485e6 / 11.05, qs = sb_t / fs_t;
+  EXPECT_NEAR(far.ratio, q, 1e-9 * q);
+  EXPECT_NEAR(far.target_ratio, qs, 1e-9 * qs);
+  EXPECT_NEAR(far.best_error, (qs - q) / (qs + q), 1e-12);
+  EXPECT_NEAR(far.best_scale * 4.485e6 / sb_t - 1.0, -far.best_error, 1e-12);
+  EXPECT_NEAR(far.best_scale * 11.05 / fs_t - 1.0, far.best_error, 1e-12);
+  EXPECT_NEAR(far.ratio_low, qs * 0.98 / 1.03, 1e-9 * qs);
+  EXPECT_NEAR(far.ratio_high, qs * 1.02 / 0.97, 1e-9 * qs);
+  EXPECT_FALSE(far.reachable);
+  double best, lo, hi;
+  scan(4.485e6, 11.05, best, lo, hi);
+  EXPECT_NEAR(best, far.best_error, 1e-4);
+  EXPECT_GT(lo, hi);  // no factor meets both
+  // A pair whose ratio is inside the window: the scan's feasible factors are the bound's interval.
+  const StrengthScalingBound near = strength_scaling_bound(6.0e6, sb_t, tb, 7.9, fs_t, ts);
+  EXPECT_TRUE(near.reachable);
+  EXPECT_GE(near.ratio, near.ratio_low);
+  EXPECT_LE(near.ratio, near.ratio_high);
+  scan(6.0e6, 7.9, best, lo, hi);
+  EXPECT_NEAR(lo, near.scale_low, 1e-4);
+  EXPECT_NEAR(hi, near.scale_high, 1e-4);
+  EXPECT_NEAR(best, near.best_error, 1e-4);
+  // Just outside the window's lower edge: out of reach.
+  EXPECT_FALSE(strength_scaling_bound(qs * 0.98 / 1.03 * 0.999 * 8.0, sb_t, tb, 8.0, fs_t, ts).reachable);
+  EXPECT_TRUE(strength_scaling_bound(qs * 0.98 / 1.03 * 1.001 * 8.0, sb_t, tb, 8.0, fs_t, ts).reachable);
+  // Bad input names what is wrong.
+  EXPECT_THROW(strength_scaling_bound(-1.0, sb_t, tb, 8.0, fs_t, ts), std::invalid_argument);
+  EXPECT_THROW(strength_scaling_bound(6e6, sb_t, tb, 8.0, fs_t, 1.0), std::invalid_argument);
+  try {
+    strength_scaling_bound(6e6, sb_t, tb, 0.0, fs_t, ts);
+    FAIL() << "a zero shear mean was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("shear mean"), std::string::npos) << e.what();
+  }
 }
 
 // ---- the stalk parameter file ----

@@ -1,0 +1,98 @@
+#!/usr/bin/env bash
+# How does the bending-to-blade ratio depend on the particle size?
+#
+# The calibration needs sigma_c / F_max = 6.75 MPa / 8.62 N = 0.783 MPa/N; the committed bond set gives about 0.4
+# at r = 0.2 mm (docs/calibration/bond_ratio_study.md). A bonded-particle model's strength does not depend on the
+# particle size when the bond stresses are fixed, but its fracture toughness grows like sqrt(r): the crack tip can
+# be no sharper than a particle. Bending is strength-limited and a razor cut is toughness-limited, so the ratio
+# should grow like r^-1/2 as the packing gets finer.
+#
+# This runs the bending and the shear test of the committed set at r = 0.3, 0.25, 0.2 and 0.15 mm (packing seeds
+# 1-3) with the macroscopic elasticity held fixed: k_n and k_t scale with 0.2 mm / r (the
+# modulus of a bonded packing goes like k_n r), R_B stays 0.9 r, sigma_max and tau_max are unchanged. It fits
+# ratio = c r^p and prints the radius at which the fit reaches 0.783. Finished runs (their summary.json) are kept.
+#   bash examples/calibration/resolution_probes.sh [OUT]     (about 75 min on 2 cores; the 0.15 mm runs, 18940
+#                                                            particles, take 50 min of it)
+set -euo pipefail
+here="$(cd "$(dirname "$0")/../.." && pwd)"
+bin="$here/build/stalklab"
+out="${1:-$here/out/resolution}"
+mkdir -p "$out"
+
+kn=3.283132236e11 kt=9.05793592e10  # the default stalk file's set (calibration/stalk.toml) at r = 0.2 mm
+jobs_running() { jobs -rp | wc -l; }
+run() {  # test r seed
+  local test="$1" r="$2" seed="$3"
+  local dir="$out/r${r}_s${seed}_$test"
+  [ -f "$dir/summary.json" ] && return 0
+  while [ "$(jobs_running)" -ge 2 ]; do sleep 2; done
+  local s; s="$(python3 -c "print(0.2 / $r)")"
+  local args=(--particle-radius-mm "$r" --bond-radius-mm "$(python3 -c "print(round(0.9 * $r, 6))")"
+              --kn "$(python3 -c "print($kn * $s)")" --kt "$(python3 -c "print($kt * $s)")")
+  echo "running $test r=$r mm seed $seed ${args[*]}"
+  ("$bin" "$test" --threads 1 --seed "$seed" --out "$dir" "${args[@]}" > "$dir.log" 2>&1 || echo "FAILED: $dir.log") &
+}
+# the slow ones first, so that the small ones fill the other core
+for seed in 1 2 3; do run shear 0.15 "$seed"; done
+for r in 0.3 0.25 0.2; do
+  for seed in 1 2 3; do run bend "$r" "$seed"; run shear "$r" "$seed"; done
+done
+for seed in 1 2 3; do run bend 0.15 "$seed"; done
+wait
+
+python3 - "$out" <<'PY'
+import glob, json, math, os, statistics, sys
+out = sys.argv[1]
+rows, parts = {}, {}
+for path in glob.glob(os.path.join(out, "r*_s*_*", "summary.json")):
+    r, seed, test = os.path.basename(os.path.dirname(path))[1:].split("_")
+    s = json.load(open(path))
+    rows.setdefault(float(r), {}).setdefault(test, []).append(s["sigma_c_Pa"] * 1e-6 if test == "bend" else s["F_max_N"])
+    parts[float(r)] = s["particles"]
+
+def log_mean(v):  # log of the mean and its standard error (delta method); None without scatter
+    m = statistics.mean(v)
+    se = statistics.stdev(v) / m / math.sqrt(len(v)) if len(v) > 1 else None
+    return math.log(m), se
+
+def fit(points):  # weighted least squares y = a + p x, weights 1/se^2: p and its standard error
+    w = [1 / se ** 2 for _, _, se in points]
+    W = sum(w)
+    mx = sum(wi * x for wi, (x, _, _) in zip(w, points)) / W
+    my = sum(wi * y for wi, (_, y, _) in zip(w, points)) / W
+    sxx = sum(wi * (x - mx) ** 2 for wi, (x, _, _) in zip(w, points))
+    p = sum(wi * (x - mx) * (y - my) for wi, (x, y, _) in zip(w, points)) / sxx
+    return my - p * mx, p, math.sqrt(1 / sxx)
+
+print("| r [mm] | particles | packings | sigma_c [MPa] | F_max [N] | ratio [MPa/N] (needed 0.783) |")
+print("|---:|---:|---:|---:|---:|---:|")
+pb, pf, pq = [], [], []
+for r in sorted(rows):
+    b, f = rows[r].get("bend", []), rows[r].get("shear", [])
+    if not b or not f:
+        continue
+    sd = lambda v, fmt: format(statistics.stdev(v), fmt) if len(v) > 1 else "-"  # no scatter from one packing
+    q = statistics.mean(b) / statistics.mean(f)
+    print(f"| {r:g} | {parts[r]} | {min(len(b), len(f))} | {statistics.mean(b):.3f} +- {sd(b, '.3f')} | "
+          f"{statistics.mean(f):.2f} +- {sd(f, '.2f')} | {q:.3f} |")
+    (yb, sb), (yf, sf) = log_mean(b), log_mean(f)
+    if sb and sf:
+        x = math.log(r)
+        pb.append((x, yb, sb))
+        pf.append((x, yf, sf))
+        pq.append((x, yb - yf, math.hypot(sb, sf)))
+if len(pq) >= 3:
+    print("\npower laws in r (weighted by the packing scatter; +- one standard error of the exponent):")
+    for name, pts in (("sigma_c", pb), ("F_max", pf), ("ratio", pq)):
+        a, p, se = fit(pts)
+        print(f"  {name:8s} ~ r^({p:+.2f} +- {se:.2f})")
+    a, p, se = fit(pq)
+    print("  (a bonded packing's strength does not depend on r; its toughness grows like r^0.5)")
+    if p < 0:
+        for goal, what in ((0.745, "the lower edge of the window where both tolerances are in reach"),
+                           (0.783, "the targets' ratio")):
+            r_need = math.exp((math.log(goal) - a) / p)
+            print(f"  the ratio reaches {goal} MPa/N ({what}) at r = {r_need:.3f} mm: "
+                  f"{(0.2 / r_need) ** 3:.0f}x the particles of r = 0.2 mm")
+PY
+echo "runs: $out"
