@@ -390,10 +390,11 @@ SettingResult calibrate_setting(const CalibrateOptions& opt, bool feedback, cons
     (t == CalibTest::kBending ? R.verified_bending : R.verified_shear) = v.passed;
     verified[t == CalibTest::kBending ? 0 : 1] = v;
   }
-  if (do_bend && do_shear) {
-    // Whether a common strength factor could close both errors: the ratio of the two means decides it.
-    const lab::VerificationResult& vb = verified[0];
-    const lab::VerificationResult& vs = verified[1];
+  // Whether a common strength factor could close both errors: the ratio of the two means decides it (a mean that
+  // is not positive, e.g. a blade that met no force, has no ratio; the table above already shows it).
+  const lab::VerificationResult& vb = verified[0];
+  const lab::VerificationResult& vs = verified[1];
+  if (do_bend && do_shear && vb.mean > 0.0 && vs.mean > 0.0) {
     const lab::StrengthScalingBound sb =
         lab::strength_scaling_bound(vb.mean, vb.target, vb.tolerance, vs.mean, vs.target, vs.tolerance);
     R.json["strength_scaling_bound"] = sb.to_json();

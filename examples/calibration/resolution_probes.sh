@@ -10,9 +10,10 @@
 # This runs the bending and the shear test of the committed set at r = 0.3, 0.25, 0.2 and 0.15 mm (packing seeds
 # 1-3) with the macroscopic elasticity held fixed: k_n and k_t scale with 0.2 mm / r (the
 # modulus of a bonded packing goes like k_n r), R_B stays 0.9 r, sigma_max and tau_max are unchanged. It fits
-# ratio = c r^p and prints the radius at which the fit reaches 0.783. Finished runs (their summary.json) are kept.
-#   bash examples/calibration/resolution_probes.sh [OUT]     (about 75 min on 2 cores; the 0.15 mm runs, 18940
-#                                                            particles, take 50 min of it)
+# ratio = c r^p and prints the radius at which the fit reaches 0.783; one packing at r = 0.12 mm, left out of the
+# fit, checks its prediction. Finished runs (their summary.json) are kept.
+#   bash examples/calibration/resolution_probes.sh [OUT]     (about 2 h on 2 cores; the 0.15 mm runs, 18940
+#                                                            particles, take 50 min of it, the 0.12 mm check 50 min)
 set -euo pipefail
 here="$(cd "$(dirname "$0")/../.." && pwd)"
 bin="$here/build/stalklab"
@@ -38,6 +39,9 @@ for r in 0.3 0.25 0.2; do
   for seed in 1 2 3; do run bend "$r" "$seed"; run shear "$r" "$seed"; done
 done
 for seed in 1 2 3; do run bend 0.15 "$seed"; done
+# a finer size that the fit does not see (one packing): its prediction is checked below (about 50 min more)
+run shear 0.12 1
+run bend 0.12 1
 wait
 
 python3 - "$out" <<'PY'
@@ -66,7 +70,7 @@ def fit(points):  # weighted least squares y = a + p x, weights 1/se^2: p and it
 
 print("| r [mm] | particles | packings | sigma_c [MPa] | F_max [N] | ratio [MPa/N] (needed 0.783) |")
 print("|---:|---:|---:|---:|---:|---:|")
-pb, pf, pq = [], [], []
+pb, pf, pq, single = [], [], [], []
 for r in sorted(rows):
     b, f = rows[r].get("bend", []), rows[r].get("shear", [])
     if not b or not f:
@@ -76,7 +80,9 @@ for r in sorted(rows):
     print(f"| {r:g} | {parts[r]} | {min(len(b), len(f))} | {statistics.mean(b):.3f} +- {sd(b, '.3f')} | "
           f"{statistics.mean(f):.2f} +- {sd(f, '.2f')} | {q:.3f} |")
     (yb, sb), (yf, sf) = log_mean(b), log_mean(f)
-    if sb and sf:
+    if not (sb and sf):
+        single.append((r, statistics.mean(b), statistics.mean(f)))
+    else:
         x = math.log(r)
         pb.append((x, yb, sb))
         pf.append((x, yf, sf))
@@ -86,8 +92,13 @@ if len(pq) >= 3:
     for name, pts in (("sigma_c", pb), ("F_max", pf), ("ratio", pq)):
         a, p, se = fit(pts)
         print(f"  {name:8s} ~ r^({p:+.2f} +- {se:.2f})")
-    a, p, se = fit(pq)
     print("  (a bonded packing's strength does not depend on r; its toughness grows like r^0.5)")
+    for r, bm, fm in single:  # sizes with one packing are not fitted: the fit predicts them
+        (ab, p_b, _), (af, p_f, _) = fit(pb), fit(pf)
+        eb, ef = math.exp(ab + p_b * math.log(r)), math.exp(af + p_f * math.log(r))
+        print(f"  r = {r:g} mm (one packing, not fitted): sigma_c {bm:.3f} MPa, predicted {eb:.3f} ({bm / eb - 1:+.1%}); "
+              f"F_max {fm:.2f} N, predicted {ef:.2f} ({fm / ef - 1:+.1%}); ratio {bm / fm:.3f}, predicted {eb / ef:.3f}")
+    a, p, se = fit(pq)
     if p < 0:
         for goal, what in ((0.745, "the lower edge of the window where both tolerances are in reach"),
                            (0.783, "the targets' ratio")):
