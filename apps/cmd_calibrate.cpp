@@ -390,13 +390,13 @@ SettingResult calibrate_setting(const CalibrateOptions& opt, bool feedback, cons
     (t == CalibTest::kBending ? R.verified_bending : R.verified_shear) = v.passed;
     verified[t == CalibTest::kBending ? 0 : 1] = v;
   }
-  // Whether a common strength factor could close both errors: the ratio of the two means decides it (a mean that
-  // is not positive, e.g. a blade that met no force, has no ratio; the table above already shows it).
+  // Whether a common strength factor could close both errors: the ratio of the two means decides it.
   const lab::VerificationResult& vb = verified[0];
   const lab::VerificationResult& vs = verified[1];
-  if (do_bend && do_shear && vb.mean > 0.0 && vs.mean > 0.0) {
-    const lab::StrengthScalingBound sb =
-        lab::strength_scaling_bound(vb.mean, vb.target, vb.tolerance, vs.mean, vs.target, vs.tolerance);
+  const std::optional<lab::StrengthScalingBound> bound =
+      do_bend && do_shear ? lab::paper_strength_scaling_bound(vb.mean, vs.mean) : std::nullopt;
+  if (bound) {
+    const lab::StrengthScalingBound& sb = *bound;
     R.json["strength_scaling_bound"] = sb.to_json();
     char b[900];
     std::snprintf(b, sizeof b,
@@ -582,11 +582,8 @@ int run_validate_command(const ValidateOptions& opt) {
   j["sigma_c_relative_error"] = bm / lab::kPaperBendingStrength - 1.0;
   j["F_shear_max_relative_error"] = sm / lab::kPaperShearForce - 1.0;
   // What a common strength factor could reach from here (null when a mean is not positive, e.g. no blade force).
-  j["strength_scaling_bound"] =
-      bm > 0.0 && sm > 0.0 ? nlohmann::json(lab::strength_scaling_bound(bm, lab::kPaperBendingStrength, lab::kBendingTolerance,
-                                                                        sm, lab::kPaperShearForce, lab::kShearTolerance)
-                                                 .to_json())
-                           : nlohmann::json(nullptr);
+  const std::optional<lab::StrengthScalingBound> bound = lab::paper_strength_scaling_bound(bm, sm);
+  j["strength_scaling_bound"] = bound ? nlohmann::json(bound->to_json()) : nlohmann::json(nullptr);
   j["sigma_c_values_Pa"] = bend;
   j["F_shear_max_values_N"] = shear;
   j["seeds"] = opt.seeds;

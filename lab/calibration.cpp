@@ -10,6 +10,9 @@
 #include <Eigen/Dense>
 #include <boost/math/distributions/students_t.hpp>
 
+#include "lab/bend_test.h"
+#include "lab/shear_test.h"
+
 namespace stalklab::lab {
 
 const char* to_string(CalibTest t) { return t == CalibTest::kBending ? "bending" : "shear"; }
@@ -369,6 +372,12 @@ StrengthScalingBound strength_scaling_bound(double bending_mean, double bending_
   r.scale_high = std::min((1.0 + bending_tolerance) / a, (1.0 + shear_tolerance) / b);
   r.reachable = r.scale_low <= r.scale_high;
   return r;
+}
+
+std::optional<StrengthScalingBound> paper_strength_scaling_bound(double bending_mean, double shear_mean) {
+  if (!(bending_mean > 0.0 && shear_mean > 0.0)) return std::nullopt;
+  return strength_scaling_bound(bending_mean, kPaperBendingStrength, kBendingTolerance, shear_mean, kPaperShearForce,
+                                kShearTolerance);
 }
 
 nlohmann::json StrengthScalingBound::to_json() const {

@@ -19,6 +19,7 @@
 #include <cstdint>
 #include <functional>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -198,6 +199,10 @@ struct StrengthScalingBound {
 // Throws std::invalid_argument unless the means and targets are positive and the tolerances lie in [0, 1).
 StrengthScalingBound strength_scaling_bound(double bending_mean, double bending_target, double bending_tolerance,
                                             double shear_mean, double shear_target, double shear_tolerance);
+
+// The bound against the paper's two targets and the calibration's tolerances; none when a mean is not positive
+// (e.g. a blade that met no force), since such a pair has no ratio.
+std::optional<StrengthScalingBound> paper_strength_scaling_bound(double bending_mean, double shear_mean);
 
 // Mean and sample standard deviation (0 for fewer than two values).
 void mean_sd(const std::vector<double>& v, double& mean, double& sd);

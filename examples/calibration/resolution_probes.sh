@@ -93,8 +93,8 @@ if len(pq) >= 3:
         a, p, se = fit(pts)
         print(f"  {name:8s} ~ r^({p:+.2f} +- {se:.2f})")
     print("  (a bonded packing's strength does not depend on r; its toughness grows like r^0.5)")
+    (ab, p_b, _), (af, p_f, _) = fit(pb), fit(pf)
     for r, bm, fm in single:  # sizes with one packing are not fitted: the fit predicts them
-        (ab, p_b, _), (af, p_f, _) = fit(pb), fit(pf)
         eb, ef = math.exp(ab + p_b * math.log(r)), math.exp(af + p_f * math.log(r))
         print(f"  r = {r:g} mm (one packing, not fitted): sigma_c {bm:.3f} MPa, predicted {eb:.3f} ({bm / eb - 1:+.1%}); "
               f"F_max {fm:.2f} N, predicted {ef:.2f} ({fm / ef - 1:+.1%}); ratio {bm / fm:.3f}, predicted {eb / ef:.3f}")

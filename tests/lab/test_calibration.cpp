@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <random>
 #include <string>
 
@@ -233,6 +234,13 @@ TEST(Calibration, StrengthScalingBoundIsTheMinimaxOfACommonFactor) {
   // Just outside the window's lower edge: out of reach.
   EXPECT_FALSE(strength_scaling_bound(qs * 0.98 / 1.03 * 0.999 * 8.0, sb_t, tb, 8.0, fs_t, ts).reachable);
   EXPECT_TRUE(strength_scaling_bound(qs * 0.98 / 1.03 * 1.001 * 8.0, sb_t, tb, 8.0, fs_t, ts).reachable);
+  // Against the paper's targets and the calibration's tolerances: the same bound, and none without a ratio.
+  const std::optional<StrengthScalingBound> paper = paper_strength_scaling_bound(4.485e6, 11.05);
+  ASSERT_TRUE(paper.has_value());
+  EXPECT_DOUBLE_EQ(paper->best_error, far.best_error);
+  EXPECT_DOUBLE_EQ(paper->ratio_low, far.ratio_low);
+  EXPECT_FALSE(paper_strength_scaling_bound(4.485e6, 0.0).has_value());
+  EXPECT_FALSE(paper_strength_scaling_bound(-1.0, 11.05).has_value());
   // Bad input names what is wrong.
   EXPECT_THROW(strength_scaling_bound(-1.0, sb_t, tb, 8.0, fs_t, ts), std::invalid_argument);
   EXPECT_THROW(strength_scaling_bound(6e6, sb_t, tb, 8.0, fs_t, 1.0), std::invalid_argument);
