@@ -49,6 +49,10 @@ std::vector<std::string> run_args(const lab::RunRequest& q, const dem::StalkSpec
     a.insert(a.end(), {"--axial-bond-angle-deg", num(stalk.axial_bond_angle * 180.0 / dem::kPi),
                        "--axial-stiffness-factor", num(stalk.axial_normal_stiffness_factor), "--axial-strength-factor",
                        num(stalk.axial_tensile_strength_factor)});
+  if (stalk.has_fine_zone())
+    a.insert(a.end(), {"--fine-radius-mm", num(stalk.fine_radius * 1e3), "--fine-width-mm", num(stalk.fine_width * 1e3),
+                       "--fine-transition-mm", num(stalk.fine_transition * 1e3),
+                       "--fine-centre-mm", num(stalk.fine_centre < 0.0 ? -1.0 : stalk.fine_centre * 1e3)});
   if (!ps.stalk_file.empty()) a.insert(a.end(), {"--stalk", ps.stalk_file});
   return a;
 }

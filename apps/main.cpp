@@ -30,6 +30,7 @@ struct StalkCli {
   std::string file;
   double d_mm = 0, l_mm = 0, r_mm = 0, rb_mm = 0, density_scale = 1, kn = 0, kt = 0, sigma = 0, tau = 0;
   double rind_mm = 0, rind_stiffness = 1, rind_strength = 1, axial_deg = 0, axial_stiffness = 1, axial_strength = 1;
+  double fine_r_mm = 0, fine_w_mm = 0, fine_t_mm = 0, fine_c_mm = -1;
   std::uint64_t seed = 1;
   std::string packing;
   std::vector<CLI::Option*> given;
@@ -43,6 +44,8 @@ struct StalkCli {
     axial_deg = s.axial_bond_angle * 180.0 / dem::kPi;
     axial_stiffness = s.axial_normal_stiffness_factor, axial_strength = s.axial_tensile_strength_factor;
     packing = s.packing == dem::Packing::kFcc ? "fcc" : "random";
+    fine_r_mm = s.fine_radius * 1e3, fine_w_mm = s.fine_width * 1e3, fine_t_mm = s.fine_transition * 1e3;
+    fine_c_mm = s.fine_centre < 0.0 ? -1.0 : s.fine_centre * 1e3;
     cmd->add_option("--stalk", file, "stalk parameter file (TOML; default: " + lab::default_stalk_file().string() +
                                          " when present)")->check(CLI::ExistingFile);
     given = {
@@ -74,7 +77,17 @@ struct StalkCli {
         cmd->add_option("--axial-stiffness-factor", axial_stiffness, "axial bonds: k_n times this")
             ->capture_default_str()->check(CLI::Range(1e-3, 1e3)),
         cmd->add_option("--axial-strength-factor", axial_strength, "axial bonds: sigma_max times this")
-            ->capture_default_str()->check(CLI::Range(1e-3, 1e3))};
+            ->capture_default_str()->check(CLI::Range(1e-3, 1e3)),
+        cmd->add_option("--fine-radius-mm", fine_r_mm,
+                        "fine zone: mean particle radius of a slab at mid-length [mm] (0: none; random packing; its "
+                        "bonds keep the modulus)")->capture_default_str()->check(CLI::NonNegativeNumber),
+        cmd->add_option("--fine-width-mm", fine_w_mm, "fine zone: width of the slab along the stalk [mm]")
+            ->capture_default_str()->check(CLI::PositiveNumber),
+        cmd->add_option("--fine-transition-mm", fine_t_mm,
+                        "fine zone: grading to the coarse packing on each side [mm] (0: a sharp change)")
+            ->capture_default_str()->check(CLI::NonNegativeNumber),
+        cmd->add_option("--fine-centre-mm", fine_c_mm, "fine zone: centre of the slab along the stalk [mm] (-1: mid-length)")
+            ->capture_default_str()->check(CLI::Range(-1.0, 1e4))};
   }
 
   // The stalk for a run with this torque-feedback setting; `source` says where its parameters came from.
@@ -109,6 +122,10 @@ struct StalkCli {
     set(14, s.axial_bond_angle, axial_deg * dem::kPi / 180.0);
     set(15, s.axial_normal_stiffness_factor, axial_stiffness);
     set(16, s.axial_tensile_strength_factor, axial_strength);
+    set(17, s.fine_radius, fine_r_mm * 1e-3);
+    set(18, s.fine_width, fine_w_mm * 1e-3);
+    set(19, s.fine_transition, fine_t_mm * 1e-3);
+    set(20, s.fine_centre, fine_c_mm * 1e-3);
     if (overridden) source += ", with command-line overrides";
     return s;
   }

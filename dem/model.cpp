@@ -91,7 +91,15 @@ ParticleIndex ModelBuilder::add_particle(const Vec3& position, double radius, Ma
   radius_.push_back(radius);
   material_.push_back(material);
   group_.push_back(group);
+  bond_scale_.push_back(1.0);
   return static_cast<ParticleIndex>(radius_.size() - 1);
+}
+
+void ModelBuilder::set_bond_scale(ParticleIndex i, double scale) {
+  if (i < 0 || i >= n_particles())
+    throw std::invalid_argument("set_bond_scale: particle " + std::to_string(i) + " does not exist");
+  if (!(scale > 0.0 && scale <= 1e3)) throw std::invalid_argument("set_bond_scale: scale must lie in (0, 1000]");
+  bond_scale_[static_cast<std::size_t>(i)] = scale;
 }
 
 void ModelBuilder::bond_material(MaterialIndex material, const BondParams& params) {
@@ -208,9 +216,15 @@ std::shared_ptr<const Model> ModelBuilder::build() const {
         own = &g.params;
       }
       const BondParams& params = *own;
-      const double rb = params.radius_scale > 0.0 ? params.radius_scale * std::min(radius_[i], radius_[j]) : params.radius;
+      // Bond size scale (set_bond_scale): R_B follows the smaller end, k_n and k_t the bond's length.
+      const double si = bond_scale_[i], sj = bond_scale_[j];
+      const double stiffness_factor = si == sj ? 1.0 / si : 2.0 / (si + sj);
+      const double rb = params.radius_scale > 0.0 ? params.radius_scale * std::min(radius_[i], radius_[j])
+                                                  : params.radius * std::min(si, sj);
       const BondConstants c = make_bond_constants(
-          params.normal_stiffness, params.shear_stiffness, rb, params.tensile_strength, params.shear_strength,
+          params.normal_stiffness * stiffness_factor, params.shear_stiffness * stiffness_factor, rb,
+          params.tensile_strength,
+          params.shear_strength,
           params.shear_criterion == ShearCriterion::kPaperPrinted ? 2.0 : 1.0);
       int type = kNone;
       for (int t = static_cast<int>(m.bond_types.size()) - 1; t >= 0 && t >= static_cast<int>(m.bond_types.size()) - 8; --t) {

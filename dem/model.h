@@ -90,6 +90,14 @@ class ModelBuilder {
   void set_interaction(MaterialIndex a, MaterialIndex b, const InteractionProperties& p);
   std::uint16_t add_group(const std::string& name);
   ParticleIndex add_particle(const Vec3& position, double radius, MaterialIndex material, std::uint16_t group = 0);
+  // Bond size scale of a particle (default 1): a bond whose two ends have scales s_i, s_j gets R_B times
+  // min(s_i, s_j) (when its population gives R_B as a radius, not as radius_scale, which already follows the
+  // particles) and k_n, k_t times 2 / (s_i + s_j); the strengths stay. A parallel bond's stiffness per area is
+  // its modulus over its length (Potyondy & Cundall 2004, k_n = E_c / (R_A + R_B)), and the length of a bond
+  // between scaled particles is (s_i + s_j) r, so a region packed lambda times finer (s = lambda) keeps the
+  // coarse region's modulus and bond strengths: the stalk's fine zone around a cut (StalkSpec::fine_radius).
+  // Call after add_particle.
+  void set_bond_scale(ParticleIndex i, double scale);
   // Bonds between particles of `material` (both ends) formed from the current positions (the formation time).
   void bond_material(MaterialIndex material, const BondParams& params);
   // A second bond population inside a bonded material: pairs whose two particles both belong to `group` get
@@ -116,6 +124,7 @@ class ModelBuilder {
   std::vector<double> radius_;
   std::vector<MaterialIndex> material_;
   std::vector<std::uint16_t> group_;
+  std::vector<double> bond_scale_;
   std::vector<std::pair<MaterialIndex, BondParams>> bonded_;
   struct BondRule {
     MaterialIndex material;

@@ -49,22 +49,41 @@ std::vector<Vec3> fcc_centres(const StalkSpec& s, std::vector<double>& radius) {
 // Random dense packing: random centres in the cylinder, then overlap relaxation (Jacobi pushes, confined to the
 // cylinder) until the largest overlap is small; finally each radius is reduced by its remaining overlap, so the
 // packing starts exactly stress-free. Deterministic for a seed.
-std::vector<Vec3> random_centres(const StalkSpec& s, std::vector<double>& radius) {
+std::vector<Vec3> random_centres(const StalkSpec& s, std::vector<double>& radius, std::vector<double>& scale) {
   std::mt19937_64 rng(s.seed);
   const double R = 0.5 * s.diameter, L = s.length, r0 = s.particle_radius;
-  const double mean_volume = (4.0 / 3.0) * kPi * r0 * r0 * r0 * (1.0 + s.radius_spread * s.radius_spread);  // E[r^3]
-  const int n = static_cast<int>(s.solid_fraction * kPi * R * R * L / mean_volume);
+  // Segments along x with their mean radius: the whole stalk at r0, or with a fine zone coarse | graded steps |
+  // fine | graded steps | coarse (fine_zone_segments).
+  const std::vector<StalkSegment> seg = s.has_fine_zone() ? fine_zone_segments(s) : std::vector<StalkSegment>{{0.0, L, r0}};
+  const double spread2 = 1.0 + s.radius_spread * s.radius_spread;  // E[r^3] / r^3 of the uniform radii
+  std::vector<int> first(seg.size() + 1, 0);
+  for (std::size_t k = 0; k < seg.size(); ++k) {
+    const double r = seg[k].mean_radius, len = seg[k].x1 - seg[k].x0;
+    first[k + 1] = first[k] +
+                   static_cast<int>(s.solid_fraction * kPi * R * R * len / ((4.0 / 3.0) * kPi * r * r * r * spread2));
+  }
+  const int n = first.back();
   std::vector<Vec3> p(n);
   radius.resize(n);
+  scale.assign(n, 1.0);
+  std::size_t k = 0;
   for (int i = 0; i < n; ++i) {
-    radius[i] = r0 * (1.0 + s.radius_spread * (2.0 * uniform01(rng) - 1.0));
+    while (i >= first[k + 1]) ++k;
+    const double rm = seg[k].mean_radius;
+    scale[i] = rm / r0;
+    radius[i] = rm * (1.0 + s.radius_spread * (2.0 * uniform01(rng) - 1.0));
     const double rc = R - radius[i];
     double y, z;
     do {
       y = (2.0 * uniform01(rng) - 1.0) * rc;
       z = (2.0 * uniform01(rng) - 1.0) * rc;
     } while (y * y + z * z > rc * rc);
-    p[i] = {radius[i] + uniform01(rng) * (L - 2.0 * radius[i]), y, z};
+    if (seg.size() == 1) {  // the plain packing (its random stream is that of every earlier version)
+      p[i] = {radius[i] + uniform01(rng) * (L - 2.0 * radius[i]), y, z};
+      continue;
+    }
+    const double x = seg[k].x0 + uniform01(rng) * (seg[k].x1 - seg[k].x0);
+    p[i] = {std::clamp(x, radius[i], L - radius[i]), y, z};
   }
   auto confine = [&](int i) {
     const double rc = R - radius[i];
@@ -76,7 +95,8 @@ std::vector<Vec3> random_centres(const StalkSpec& s, std::vector<double>& radius
   CellGrid grid;
   const double r_max = *std::max_element(radius.begin(), radius.end());
   constexpr int kMaxIterations = 4000;
-  constexpr double kOverlapTolerance = 2e-3;  // relative to r0
+  constexpr double kOverlapTolerance = 2e-3;  // relative to the smallest mean radius
+  const double r_tol = s.has_fine_zone() ? s.fine_radius : r0;
   for (int it = 0; it < kMaxIterations; ++it) {
     grid.build(p, 2.0 * r_max);
     std::fill(push.begin(), push.end(), Vec3{});
@@ -97,7 +117,7 @@ std::vector<Vec3> random_centres(const StalkSpec& s, std::vector<double>& radius
       p[i] += 1.05 * push[i];  // slight over-relaxation
       confine(i);
     }
-    if (worst < kOverlapTolerance * r0) break;
+    if (worst < kOverlapTolerance * r_tol) break;
   }
   // Remove the residual overlaps by shrinking radii.
   grid.build(p, 2.0 * r_max);
@@ -114,6 +134,26 @@ std::vector<Vec3> random_centres(const StalkSpec& s, std::vector<double>& radius
 
 }  // namespace
 
+std::vector<StalkSegment> fine_zone_segments(const StalkSpec& s) {
+  const double L = s.length, r0 = s.particle_radius, lf = s.fine_radius / r0;
+  const double a = s.fine_zone_centre() - 0.5 * s.fine_width, b = s.fine_zone_centre() + 0.5 * s.fine_width;
+  const int steps = s.fine_transition > 0.0 ? kFineTransitionSteps : 0;
+  const double g = s.fine_transition / std::max(1, steps);
+  std::vector<StalkSegment> seg;
+  auto add = [&](double x0, double x1, double r) {
+    x0 = std::clamp(x0, 0.0, L), x1 = std::clamp(x1, 0.0, L);
+    if (x1 > x0) seg.push_back({x0, x1, r});
+  };
+  // Geometric steps from r0 to fine_radius: neighbouring segments differ by lf^(1/(steps+1)) in radius.
+  auto step_radius = [&](int k) { return r0 * std::pow(lf, static_cast<double>(k) / (steps + 1)); };
+  add(0.0, a - steps * g, r0);
+  for (int k = 1; k <= steps; ++k) add(a - (steps - k + 1) * g, a - (steps - k) * g, step_radius(k));
+  add(a, b, s.fine_radius);
+  for (int k = steps; k >= 1; --k) add(b + (steps - k) * g, b + (steps - k + 1) * g, step_radius(k));
+  add(b + steps * g, L, r0);
+  return seg;
+}
+
 const char* to_string(Packing p) { return p == Packing::kFcc ? "fcc" : "random"; }
 
 void StalkSpec::validate() const {
@@ -127,6 +167,18 @@ void StalkSpec::validate() const {
     fail("contact_radius_scale", contact_radius_scale, "0 (packing default) or 1 <= scale < 2");
   if (rind_thickness < 0.0) fail("rind_thickness", rind_thickness, ">= 0 m");
   if (!(density_scale >= 1.0)) fail("density_scale", density_scale, ">= 1");
+  if (fine_radius != 0.0) {
+    if (!(fine_radius > 0.0 && fine_radius < particle_radius))
+      fail("fine_radius", fine_radius, "0 (no fine zone) or 0 < fine_radius < particle_radius");
+    if (packing != Packing::kRandomDense)
+      fail("fine_radius", fine_radius, "0 with the fcc packing (a fine zone needs packing = random)");
+    if (!(fine_width > 2.0 * particle_radius && fine_width <= length))
+      fail("fine_width", fine_width, "2 particle_radius < width <= length");
+    if (!(fine_transition >= 0.0 && fine_width + 2.0 * fine_transition <= length))
+      fail("fine_transition", fine_transition, ">= 0 m, with width + 2 transition <= length");
+    if (!(fine_zone_centre() >= 0.0 && fine_zone_centre() <= length))
+      fail("fine_centre", fine_centre, "negative (mid-length) or 0 <= centre <= length");
+  }
   if (!(rind_stiffness_factor > 0.0 && rind_stiffness_factor < 1e3))
     fail("rind_stiffness_factor", rind_stiffness_factor, "0 < factor < 1000");
   if (!(rind_strength_factor > 0.0 && rind_strength_factor < 1e3))
@@ -166,13 +218,20 @@ std::string StalkStats::describe() const {
                 "%d particles, %d bonds, mean coordination %.2f, solid fraction %.3f, model mass %.3f g "
                 "(real stalk %.3f g)",
                 particles, bonds, mean_coordination, solid_fraction, model_mass * 1e3, real_mass * 1e3);
-  return buf;
+  std::string out = buf;
+  if (fine_particles > 0)
+    out += ", " + std::to_string(fine_particles) +
+           " of them in the fine zone (experimental: bending through it is 20-30 % weaker than a uniform packing's, "
+           "docs/calibration/bond_ratio_study.md)";
+  return out;
 }
 
 StalkModel build_stalk(const StalkSpec& spec) {
   spec.validate();
   std::vector<double> radius;
-  std::vector<Vec3> centre = spec.packing == Packing::kFcc ? fcc_centres(spec, radius) : random_centres(spec, radius);
+  std::vector<double> scale;
+  std::vector<Vec3> centre =
+      spec.packing == Packing::kFcc ? fcc_centres(spec, radius) : random_centres(spec, radius, scale);
   if (centre.empty()) throw std::invalid_argument("stalk: no particle fits (particle_radius too large for the diameter)");
 
   ModelBuilder b;
@@ -196,7 +255,12 @@ StalkModel build_stalk(const StalkSpec& spec) {
   const double R = 0.5 * spec.diameter;
   for (std::size_t i = 0; i < centre.size(); ++i) {
     const double rho = std::sqrt(centre[i].y * centre[i].y + centre[i].z * centre[i].z);
-    b.add_particle(centre[i], radius[i], out.stalk_material, rho + radius[i] >= R - spec.rind_thickness ? rind : pith);
+    const ParticleIndex k =
+        b.add_particle(centre[i], radius[i], out.stalk_material, rho + radius[i] >= R - spec.rind_thickness ? rind : pith);
+    if (!scale.empty() && scale[i] != 1.0) {
+      b.set_bond_scale(k, scale[i]);
+      ++out.stats.fine_particles;
+    }
   }
   BondParams bond = spec.bond;
   bond.contact_radius_scale = spec.contact_radius_scale > 0.0 ? spec.contact_radius_scale

@@ -44,6 +44,23 @@ struct StalkSpec {
   double axial_tensile_strength_factor = 1.0;
   bool has_axial_bonds() const { return axial_bond_angle > 0.0; }
   BondParams axial_bond(const BondParams& from) const;  // `from` with the axial factors applied
+  // Fine zone (random packing only): a slab across the stalk, fine_width long and centred at fine_centre along x
+  // (negative: mid-length, where the bending probe and the shear blade load it), packed with mean radius
+  // fine_radius instead of particle_radius, and graded to the coarse packing over fine_transition on each side
+  // in kFineTransitionSteps geometric steps of the mean radius (a sharp change leaves a looser layer at the
+  // faces, with about 25 % less bonded area per section: a weak plane). A particle of mean radius r_m gets the
+  // bond scale lambda = r_m / particle_radius: bonds within a step get R_B times lambda, k_n and k_t over
+  // lambda, the same strengths; bonds across steps follow ModelBuilder::set_bond_scale. So the zone keeps the
+  // stalk's modulus while a cut through it is resolved finely. The blade force depends on the particle size and the bending strength does not
+  // (docs/calibration/bond_ratio_study.md), so the zone resolves a cut at the cost of a slab. Measured limitation:
+  // the bending strength through a zone finer than the rest is 20-30 % below that of uniform packings of any size
+  // (cause not found; the study's "A fine zone"), so the zone does not stand in for a finer stalk. 0: none.
+  double fine_radius = 0.0;              // [m], 0 or in (0, particle_radius)
+  double fine_width = 4e-3;              // [m], in (0, length]
+  double fine_transition = 1.5e-3;       // [m] grading on each side, >= 0 (0: a sharp change)
+  double fine_centre = -1.0;             // [m], negative = length / 2
+  bool has_fine_zone() const { return fine_radius > 0.0; }
+  double fine_zone_centre() const { return fine_centre < 0.0 ? 0.5 * length : fine_centre; }
   double density_scale = 1.0;            // mass scaling (>= 1), reported by every protocol that uses it
   Material material{"stalk", 867.5, 3.25e8, 0.26};       // paper Table 2
   // Stalk–stalk contact is not in the paper: restitution 0.5 and friction 0.5 (generic plant tissue), and no
@@ -62,9 +79,21 @@ struct StalkSpec {
   void validate() const;                 // throws std::invalid_argument naming the field
 };
 
+inline constexpr int kFineTransitionSteps = 3;
+
+// A length of the random packing with its mean particle radius.
+struct StalkSegment {
+  double x0 = 0.0, x1 = 0.0;             // [m]
+  double mean_radius = 0.0;              // [m]
+};
+// The segments of a stalk with a fine zone, in order along x (coarse, steps, fine, steps, coarse; clipped to
+// the stalk).
+std::vector<StalkSegment> fine_zone_segments(const StalkSpec& spec);
+
 struct StalkStats {
   int particles = 0;
   int bonds = 0;
+  int fine_particles = 0;                // of the fine zone and its grading (StalkSpec::fine_radius)
   double mean_coordination = 0.0;        // 2 bonds / particles
   double solid_fraction = 0.0;           // particle volume / cylinder volume
   double model_mass = 0.0;               // [kg] unscaled

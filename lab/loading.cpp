@@ -99,7 +99,7 @@ nlohmann::json BondUtilisation::to_json() const {
 }
 
 nlohmann::json stalk_json(const dem::StalkSpec& spec, const dem::StalkStats& stats) {
-  return {{"diameter_m", spec.diameter},
+  nlohmann::json j = {{"diameter_m", spec.diameter},
           {"length_m", spec.length},
           {"particle_radius_m", spec.particle_radius},
           {"packing", dem::to_string(spec.packing)},
@@ -116,6 +116,13 @@ nlohmann::json stalk_json(const dem::StalkSpec& spec, const dem::StalkStats& sta
           {"axial_bond_angle_deg", spec.axial_bond_angle * 180.0 / dem::kPi},
           {"axial_bond_normal_stiffness_factor", spec.axial_normal_stiffness_factor},
           {"axial_bond_tensile_strength_factor", spec.axial_tensile_strength_factor}};
+  if (spec.has_fine_zone())
+    j["fine_zone"] = {{"particle_radius_m", spec.fine_radius},
+                      {"width_m", spec.fine_width},
+                      {"transition_m", spec.fine_transition},
+                      {"centre_m", spec.fine_zone_centre()},
+                      {"particles", stats.fine_particles}};
+  return j;
 }
 
 nlohmann::json bond_json(const dem::BondParams& bond) {

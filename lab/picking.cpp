@@ -79,6 +79,7 @@ dem::StalkSpec coarsened_stalk(const dem::StalkSpec& stalk, double particle_radi
   dem::StalkSpec s = stalk;
   const double f = particle_radius / stalk.particle_radius;
   s.particle_radius = particle_radius;
+  s.fine_radius *= f;
   if (s.bond.radius > 0.0) s.bond.radius *= f;
   s.bond.normal_stiffness /= f;
   s.bond.shear_stiffness /= f;

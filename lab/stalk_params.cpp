@@ -90,7 +90,7 @@ StalkParameters parse_stalk_toml(std::string_view text, const std::string& sourc
   p.source = source_name;
   p.provenance.clear();
   TableReader top(root, source_name, "(top level)");
-  top.only({"stalk", "bond", "rind", "axial", "bond_feedback_off", "calibration"});
+  top.only({"stalk", "fine_zone", "bond", "rind", "axial", "bond_feedback_off", "calibration"});
   auto table = [&](const char* key) -> const toml::table* {
     const toml::node* n = root.get(key);
     if (n && !n->is_table()) top.fail(key, "expected a table [" + std::string(key) + "]");
@@ -109,6 +109,22 @@ StalkParameters parse_stalk_toml(std::string_view text, const std::string& sourc
     r.number({"radius_spread", 1.0, "0 <= spread < 0.5", -1e-300}, p.spec.radius_spread);
     r.number({"solid_fraction", 1.0, "0.2 < phi <= 0.64", 0.2}, p.spec.solid_fraction);
     if (p.spec.radius_spread < 0.0) p.spec.radius_spread = 0.0;
+  }
+  if (const toml::table* t = table("fine_zone")) {
+    TableReader r(*t, source_name, "fine_zone");
+    r.only({"particle_radius_mm", "width_mm", "transition_mm", "centre_mm"});
+    r.number({"particle_radius_mm", 1e-3, "> 0 mm, below [stalk] particle_radius_mm", 0.0}, p.spec.fine_radius);
+    r.number({"width_mm", 1e-3, "> 0 mm", 0.0}, p.spec.fine_width);
+    r.number({"transition_mm", 1e-3, ">= 0 mm (0: a sharp change)", -1e-300}, p.spec.fine_transition);
+    r.number({"centre_mm", 1e-3, ">= 0 mm (default: mid-length)", -1e-300}, p.spec.fine_centre);
+    if (!(p.spec.fine_radius < p.spec.particle_radius))
+      r.fail("particle_radius_mm", "must be below [stalk] particle_radius_mm = " + full(p.spec.particle_radius * 1e3));
+    if (p.spec.packing != dem::Packing::kRandomDense)
+      r.fail("particle_radius_mm", "a fine zone needs [stalk] packing = \"random\"");
+    if (!(p.spec.fine_width + 2.0 * p.spec.fine_transition <= p.spec.length))
+      r.fail("width_mm", "width_mm + 2 transition_mm must not exceed [stalk] length_mm = " + full(p.spec.length * 1e3));
+    if (p.spec.fine_centre > p.spec.length)
+      r.fail("centre_mm", "must lie within the stalk, 0 to [stalk] length_mm = " + full(p.spec.length * 1e3));
   }
   if (const toml::table* t = table("bond")) read_bond(TableReader(*t, source_name, "bond"), p.spec.bond);
   if (const toml::table* t = table("rind")) {
@@ -174,6 +190,13 @@ std::string to_stalk_toml(const StalkParameters& p, const std::string& header_co
      << "seed = " << s.seed << "\n"
      << "radius_spread = " << full(s.radius_spread) << "\n"
      << "solid_fraction = " << full(s.solid_fraction) << "\n";
+  if (s.has_fine_zone()) {
+    os << "\n[fine_zone]  # a slab packed finer; its bonds keep the modulus (R_B x lambda, k_n, k_t / lambda)\n"
+       << "particle_radius_mm = " << full(s.fine_radius * 1e3) << "\n"
+       << "width_mm = " << full(s.fine_width * 1e3) << "\n"
+       << "transition_mm = " << full(s.fine_transition * 1e3) << "\n";
+    if (s.fine_centre >= 0.0) os << "centre_mm = " << full(s.fine_centre * 1e3) << "\n";
+  }
   os << "\n[bond]  # bond torque feedback on\n";
   write_bond(os, s.bond);
   if (s.has_rind_bonds()) {

@@ -302,6 +302,161 @@ TEST(StalkBuilder, AxialBondsAreThoseWithinTheConeAndCarryTheAxialFactors) {
   EXPECT_LT(axial, m.n_bonds() / 4);
 }
 
+// The fine zone: a slab packed with the finer radius, whose bonds get lambda = fine_radius / particle_radius:
+// R_B x lambda, k_n and k_t / lambda, the same strengths; a bond joining it to the coarse packing gets R_B x lambda
+// and k_n, k_t x 2 / (1 + lambda), its modulus over its length (Potyondy & Cundall 2004). Closed form: the
+// bonded FCC lattice's modulus (fcc_youngs_modulus) with the lambda-scaled springs at the lambda-scaled neighbour
+// distance is the coarse lattice's, so the zone keeps the stalk's modulus; without the 1/lambda it would fall to
+// lambda E.
+// A random-packed stalk (r 0.2 mm, R_B 0.18 mm) with a fine zone of 0.12 mm at mid-length.
+StalkSpec zoned_stalk(double length, double width, double transition) {
+  StalkSpec spec;
+  spec.packing = Packing::kRandomDense;
+  spec.length = length;
+  spec.bond.radius = 0.18e-3;
+  spec.fine_radius = 0.12e-3;
+  spec.fine_width = width;
+  spec.fine_transition = transition;
+  return spec;
+}
+
+TEST(StalkBuilder, FineZoneIsPackedFineAndItsBondsKeepTheModulus) {
+  // A sharp zone: two radius classes (the graded zone is the next test).
+  StalkSpec spec = zoned_stalk(10e-3, 3e-3, 0.0);
+  const StalkModel st = build_stalk(spec);
+  const Model& m = *st.model;
+  const double lambda = 0.6, a = 3.5e-3, b = 6.5e-3, r0 = spec.particle_radius;
+  int fine = 0;
+  double excursion = 0.0;
+  std::vector<char> is_fine(m.n_particles());
+  for (int i = 0; i < m.n_particles(); ++i) {
+    is_fine[i] = m.radius[i] < 0.15e-3;
+    fine += is_fine[i];
+    const double x = m.initial_position[i].x;
+    // The relaxation pushes particles across the zone's faces by up to about a coarse diameter.
+    if (is_fine[i]) {
+      ASSERT_GT(x, a - 2.0 * r0) << i;
+      ASSERT_LT(x, b + 2.0 * r0) << i;
+    } else {
+      ASSERT_TRUE(x < a + 2.0 * r0 || x > b - 2.0 * r0) << i;
+    }
+    if (is_fine[i]) excursion = std::max(excursion, std::max(a - x, x - b));
+    else if (x > a && x < b) excursion = std::max(excursion, std::min(x - a, b - x));
+  }
+  EXPECT_EQ(fine, st.stats.fine_particles);
+  std::printf("fine zone: %d of %d particles, largest excursion across a face %.3f mm\n", fine, m.n_particles(),
+              excursion * 1e3);
+  // Volume fractions alike in both zones: the particle counts go like the volumes over r^3.
+  const double coarse_per_length = (m.n_particles() - fine) / (spec.length - (b - a));
+  const double fine_per_length = fine / (b - a);
+  EXPECT_NEAR(fine_per_length / coarse_per_length, 1.0 / (lambda * lambda * lambda), 0.05 / (lambda * lambda * lambda));
+  EXPECT_GT(st.stats.solid_fraction, 0.5);
+  const double kn = spec.bond.normal_stiffness, kt = spec.bond.shear_stiffness, rb = spec.bond.radius;
+  int fine_bonds = 0, joining = 0;
+  for (int q = 0; q < m.n_bonds(); ++q) {
+    const bool fi = is_fine[m.bond_i[q]], fj = is_fine[m.bond_j[q]];
+    const double l = fi || fj ? lambda : 1.0;                         // R_B follows the smaller end
+    const double f = fi && fj ? 1.0 / lambda : (fi || fj ? 2.0 / (1.0 + lambda) : 1.0);  // 2 / (s_i + s_j)
+    fine_bonds += fi && fj;
+    joining += fi != fj;
+    const BondConstants& c = m.bond_constants(q);
+    ASSERT_NEAR(c.radius, rb * l, 1e-15) << q;
+    ASSERT_NEAR(c.kn_area, kn * f * kPi * (rb * l) * (rb * l), 1e-9 * c.kn_area) << q;
+    ASSERT_NEAR(c.kt_area, kt * f * kPi * (rb * l) * (rb * l), 1e-9 * c.kt_area) << q;
+    ASSERT_EQ(c.sigma_max, spec.bond.tensile_strength) << q;
+    ASSERT_EQ(c.tau_max, spec.bond.shear_strength) << q;
+  }
+  EXPECT_GT(fine_bonds, 3 * fine);  // a bonded network inside the zone
+  EXPECT_GT(joining, 100);          // and bonded to the coarse packing across both faces
+  const double area = kPi * rb * rb, area_fine = kPi * (lambda * rb) * (lambda * rb);
+  EXPECT_NEAR(fcc_youngs_modulus(kn / lambda * area_fine, kt / lambda * area_fine, 2.0 * lambda * r0),
+              fcc_youngs_modulus(kn * area, kt * area, 2.0 * r0), 1e-9 * fcc_youngs_modulus(kn * area, kt * area, 2.0 * r0));
+  EXPECT_NE(st.stats.describe().find("in the fine zone"), std::string::npos);
+
+  // Bad zones name the key.
+  for (auto bad : {+[](StalkSpec& s) { s.fine_radius = s.particle_radius; },
+                   +[](StalkSpec& s) { s.packing = Packing::kFcc; },
+                   +[](StalkSpec& s) { s.fine_radius = -1e-4; }}) {
+    StalkSpec t = spec;
+    bad(t);
+    try {
+      build_stalk(t);
+      ADD_FAILURE() << "accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("stalk.fine_radius"), std::string::npos) << e.what();
+    }
+  }
+  StalkSpec off_end = spec;
+  off_end.fine_centre = 11e-3;
+  EXPECT_THROW(build_stalk(off_end), std::invalid_argument);
+}
+
+// Bonded area per cross-section (planes x = const, every 0.05 mm): the sum of the bond areas that cross the plane
+// over the section's area. Returns {min over [x0, x1), min over the coarse ends}; the planes within 1 mm of the
+// stalk's end faces are left out (the packing is looser against a flat face).
+std::pair<double, double> weakest_sections(const Model& m, double length, double x0, double x1) {
+  double zone = 1e300, coarse = 1e300;
+  for (double c = 1e-3; c < length - 1e-3; c += 0.05e-3) {
+    double area = 0.0;
+    for (int q = 0; q < m.n_bonds(); ++q) {
+      const double xi = m.initial_position[m.bond_i[q]].x, xj = m.initial_position[m.bond_j[q]].x;
+      if ((xi - c) * (xj - c) < 0.0) area += m.bond_constants(q).area;
+    }
+    if (c >= x0 && c < x1) zone = std::min(zone, area);
+    else if (c < x0 - 0.5e-3 || c >= x1 + 0.5e-3) coarse = std::min(coarse, area);
+  }
+  return {zone, coarse};
+}
+
+// The graded fine zone has no weak plane: a sharp change of radius leaves a looser layer at its faces (about 25 %
+// less bonded area per section than the packing's mean, where the bending test then breaks), while the graded
+// zone's weakest section is as strong as the coarse packing's own weakest (within 8 %). Every bond's stiffness
+// is its modulus over its length (ModelBuilder::set_bond_scale).
+TEST(StalkBuilder, GradedFineZoneHasNoWeakPlaneAndEveryBondKeepsTheModulus) {
+  StalkSpec spec = zoned_stalk(11e-3, 2e-3, 1.5e-3);
+  const StalkModel graded = build_stalk(spec);
+  const Model& m = *graded.model;
+  // A bond's scales: s_min = R_B / R_B0 (the smaller end) and s_other = s_min / q^k for a partner k steps coarser,
+  // q = 0.6^(1/4) the step ratio; its stiffness factor is 2 / (s_min + s_other).
+  const double step = std::pow(0.6, 0.25);
+  double smallest = 1.0;
+  int same = 0, mixed = 0;
+  for (int q = 0; q < m.n_bonds(); ++q) {
+    const BondConstants& c = m.bond_constants(q);
+    const double s_min = c.radius / spec.bond.radius;
+    const double factor = c.kn_area / (spec.bond.normal_stiffness * kPi * c.radius * c.radius);
+    int k_found = -1;
+    for (int k = 0; k <= 4 && k_found < 0; ++k) {
+      const double s_other = std::min(1.0, s_min / std::pow(step, k));
+      if (std::abs(factor - 2.0 / (s_min + s_other)) < 1e-9 * factor) k_found = k;
+    }
+    ASSERT_GE(k_found, 0) << "bond " << q << ": stiffness factor " << factor << " at R_B x " << s_min;
+    ASSERT_NEAR(c.kt_area / c.kn_area, spec.bond.shear_stiffness / spec.bond.normal_stiffness, 1e-12) << q;
+    ASSERT_EQ(c.sigma_max, spec.bond.tensile_strength) << q;
+    (k_found == 0 ? same : mixed) += 1;
+    smallest = std::min(smallest, s_min);
+  }
+  EXPECT_GT(mixed, 100);  // bonds across the steps
+  EXPECT_GT(same, 3 * mixed);
+  EXPECT_NEAR(smallest, 0.6, 1e-12);
+  // Three steps of 0.5 mm each side, geometric: 0.2 * 0.6^(k/4) mm.
+  const std::vector<StalkSegment> seg = fine_zone_segments(spec);
+  ASSERT_EQ(seg.size(), 9u);
+  EXPECT_NEAR(seg[1].mean_radius, 0.2e-3 * std::pow(0.6, 0.25), 1e-15);
+  EXPECT_NEAR(seg[4].x0, 4.5e-3, 1e-15);
+  EXPECT_NEAR(seg[4].x1, 6.5e-3, 1e-15);
+  EXPECT_NEAR(seg[0].x1, 3.0e-3, 1e-15);
+  EXPECT_EQ(seg[4].mean_radius, 0.12e-3);
+  const auto [g_zone, g_coarse] = weakest_sections(m, spec.length, 3.0e-3, 8.0e-3);
+  spec.fine_transition = 0.0;
+  const StalkModel sharp = build_stalk(spec);
+  const auto [s_zone, s_coarse] = weakest_sections(*sharp.model, spec.length, 3.0e-3, 8.0e-3);
+  std::printf("weakest section's bonded area over the coarse packing's weakest: graded %.3f, sharp %.3f\n",
+              g_zone / g_coarse, s_zone / s_coarse);
+  EXPECT_GT(g_zone / g_coarse, 0.92);
+  EXPECT_LT(s_zone / s_coarse, 0.9);  // the check above can tell the two apart
+}
+
 TEST(StalkBuilder, BadSpecNamesTheKey) {
   StalkSpec spec;
   spec.particle_radius = 5e-3;

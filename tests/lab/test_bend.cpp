@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "dem/constants.h"
 #include "lab/bend_test.h"
@@ -54,6 +55,32 @@ TEST(BendTest, ElasticSlopeIsThatOfTheBondedBeamOrder) {
   const double slope = (b.force - a.force) / (b.deflection - a.deflection);
   EXPECT_GT(slope, 100.0);   // N/m
   EXPECT_LT(slope, 1e6);
+}
+
+// The fine zone keeps the modulus (dem::ModelBuilder::set_bond_scale): a stalk packed 0.7 times finer over the
+// middle 4 mm of a 10 mm span bends like the uniform stalk. That middle carries 78 % of the beam's compliance
+// (the integral of M^2 over |x| < 0.2 L3 under a central load), so bonds that kept k_n and k_t would soften it by
+// about a quarter (the zone's modulus would fall to 0.7 E). The tolerance, 12 %, is the packing scatter: two
+// packings of the zone gave +9 % and -1.5 %.
+TEST(BendTest, FineZoneKeepsTheElasticSlope) {
+  BendSpec spec = small_spec();
+  spec.stalk.packing = dem::Packing::kRandomDense;
+  spec.stalk.bond.radius = 0.18e-3;
+  auto slope = [](const BendResult& r) {
+    const CurvePoint& a = r.curve[r.curve.size() / 2];
+    const CurvePoint& b = r.curve.back();
+    return (b.force - a.force) / (b.deflection - a.deflection);
+  };
+  const BendResult uniform = run_bend(spec);
+  spec.stalk.fine_radius = 0.14e-3;
+  spec.stalk.fine_width = 4e-3;
+  spec.stalk.fine_transition = 0.0;  // a sharp zone: exactly the middle 4 mm
+  const BendResult fine = run_bend(spec);
+  EXPECT_GT(fine.particles, uniform.particles + 500);
+  EXPECT_LT(fine.broken_bonds, fine.bonds / 200);  // elastic: a few bonds at the probe at most
+  std::printf("elastic slope: uniform %.1f N/mm, with the fine zone %.1f N/mm\n", slope(uniform) * 1e-3,
+              slope(fine) * 1e-3);
+  EXPECT_NEAR(slope(fine) / slope(uniform), 1.0, 0.12);
 }
 
 // The mesh rig (triangulated cylinders and a round-nosed probe mesh) and the analytic-wall rig load the stalk

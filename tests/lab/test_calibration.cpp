@@ -273,6 +273,9 @@ TEST(StalkParams, RoundTripKeepsEveryValue) {
   p.spec.axial_bond_angle = 0.5;
   p.spec.axial_normal_stiffness_factor = 3.5;
   p.spec.axial_tensile_strength_factor = 4.5;
+  p.spec.fine_radius = 0.1e-3;
+  p.spec.fine_width = 3e-3;
+  p.spec.fine_transition = 1e-3;
   const std::string text = to_stalk_toml(p, "test file\nsecond line");
   const StalkParameters q = parse_stalk_toml(text, "x.toml");
   EXPECT_EQ(q.source, "x.toml");
@@ -292,6 +295,11 @@ TEST(StalkParams, RoundTripKeepsEveryValue) {
   EXPECT_NEAR(q.spec.axial_bond_angle, 0.5, 1e-9);
   EXPECT_DOUBLE_EQ(q.spec.axial_normal_stiffness_factor, 3.5);
   EXPECT_DOUBLE_EQ(q.for_feedback(false).axial_tensile_strength_factor, 4.5);
+  EXPECT_NEAR(q.spec.fine_radius, 0.1e-3, 1e-15);
+  EXPECT_NEAR(q.spec.fine_width, 3e-3, 1e-15);
+  EXPECT_NEAR(q.spec.fine_transition, 1e-3, 1e-15);
+  EXPECT_LT(q.spec.fine_centre, 0.0);  // mid-length: not written
+  EXPECT_EQ(text.find("centre_mm"), std::string::npos);
 }
 
 TEST(StalkParams, AbsentKeysKeepTheBaseAndOffInheritsBond) {
@@ -325,6 +333,18 @@ TEST(StalkParams, BadFilesNameFileTableAndKey) {
   expect_error("[rind]\nthickness = 0.3\n", "bad.toml:rind.thickness: unknown key");
   expect_error("[axial]\nangle_deg = 95\n", "bad.toml:axial.angle_deg: out of range");
   expect_error("[axial]\ntensile_strength_factor = 0\n", "bad.toml:axial.tensile_strength_factor: 0 is out of range");
+  const std::string random = "[stalk]\npacking = \"random\"\n";
+  expect_error(random + "[fine_zone]\nparticle_radius_mm = 0.2\n",
+               "bad.toml:fine_zone.particle_radius_mm: must be below [stalk] particle_radius_mm = 0.2");
+  expect_error("[stalk]\npacking = \"fcc\"\n[fine_zone]\nparticle_radius_mm = 0.1\n",
+               "bad.toml:fine_zone.particle_radius_mm: a fine zone needs [stalk] packing = \"random\"");
+  expect_error(random + "[fine_zone]\nparticle_radius_mm = 0.1\nwidth_mm = 42\n",
+               "bad.toml:fine_zone.width_mm: width_mm + 2 transition_mm must not exceed");
+  expect_error(random + "[fine_zone]\nparticle_radius_mm = 0.1\ntransition_mm = -1\n",
+               "bad.toml:fine_zone.transition_mm: -1 is out of range");
+  expect_error(random + "[fine_zone]\nparticle_radius_mm = 0.1\ncentre_mm = 50\n",
+               "bad.toml:fine_zone.centre_mm: must lie within the stalk");
+  expect_error(random + "[fine_zone]\nradius_mm = 0.1\n", "bad.toml:fine_zone.radius_mm: unknown key");
   expect_error("[bond\n", "bad.toml:1:");
   expect_error("bond = 3\n", "expected a table [bond]");
   EXPECT_THROW(load_stalk_toml("/nonexistent/stalk.toml"), StalkParamsError);
