@@ -220,9 +220,7 @@ std::string StalkStats::describe() const {
                 particles, bonds, mean_coordination, solid_fraction, model_mass * 1e3, real_mass * 1e3);
   std::string out = buf;
   if (fine_particles > 0)
-    out += ", " + std::to_string(fine_particles) +
-           " of them in the fine zone (experimental: bending through it is 20-30 % weaker than a uniform packing's, "
-           "docs/calibration/bond_ratio_study.md)";
+    out += ", " + std::to_string(fine_particles) + " of them in the fine zone";
   return out;
 }
 

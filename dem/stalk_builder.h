@@ -52,9 +52,9 @@ struct StalkSpec {
   // bond scale lambda = r_m / particle_radius: bonds within a step get R_B times lambda, k_n and k_t over
   // lambda, the same strengths; bonds across steps follow ModelBuilder::set_bond_scale. So the zone keeps the
   // stalk's modulus while a cut through it is resolved finely. The blade force depends on the particle size and the bending strength does not
-  // (docs/calibration/bond_ratio_study.md), so the zone resolves a cut at the cost of a slab. Measured limitation:
-  // the bending strength through a zone finer than the rest is 20-30 % below that of uniform packings of any size
-  // (cause not found; the study's "A fine zone"), so the zone does not stand in for a finer stalk. 0: none.
+  // (docs/calibration/bond_ratio_study.md), so the zone resolves a cut at the cost of a slab. Checked at 0.12 mm
+  // against the uniform 0.12 mm stalk (the study's "A fine zone"): the same blade force, and bending within the
+  // packing scatter. 0: none.
   double fine_radius = 0.0;              // [m], 0 or in (0, particle_radius)
   double fine_width = 4e-3;              // [m], in (0, length]
   double fine_transition = 1.5e-3;       // [m] grading on each side, >= 0 (0: a sharp change)

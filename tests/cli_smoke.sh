@@ -72,12 +72,12 @@ printf '[rind]\nstrength_factor = -2\n' > "$out/badrind.toml"
 if "$tool" shear --stalk "$out/badrind.toml" > "$out/rbad" 2>&1; then echo "bad rind table accepted"; exit 1; fi
 grep -q "badrind.toml:rind.strength_factor: -2 is out of range" "$out/rbad" || { cat "$out/rbad"; exit 1; }
 "$tool" bend --help | grep -q -- --rind-strength-factor
-# a fine zone on a short coarse stalk: its particles are counted in the summary and the run says it is
-# experimental; with the fcc packing it is refused naming the key
+# a fine zone on a short coarse stalk: its particles are counted in the run's stalk line and its summary; with
+# the fcc packing it is refused naming the key
 "$tool" shear --length-mm 6 --particle-radius-mm 0.35 --packing random --fine-radius-mm 0.25 --fine-width-mm 1 \
   --fine-transition-mm 0.5 --stroke-mm 0.3 --speed-mm-per-s 1000 --out "$out/fine" > "$out/flog" 2>&1 \
   || { cat "$out/flog"; exit 1; }
-grep -q 'in the fine zone (experimental' "$out/flog" || { cat "$out/flog"; exit 1; }
+grep -q 'of them in the fine zone' "$out/flog" || { cat "$out/flog"; exit 1; }
 python3 -c "import json, sys; z = json.load(open(sys.argv[1]))['stalk']['fine_zone']; assert z['particles'] > 0 and z['transition_m'] == 0.0005, z" \
   "$out/fine/summary.json"
 if "$tool" shear --packing fcc --fine-radius-mm 0.1 --out "$out/f2" > "$out/fbad" 2>&1; then echo "fcc fine zone accepted"; exit 1; fi
