@@ -218,7 +218,7 @@ std::shared_ptr<const Model> ModelBuilder::build() const {
       const BondParams& params = *own;
       // Bond size scale (set_bond_scale): R_B follows the smaller end, k_n and k_t the bond's length.
       const double si = bond_scale_[i], sj = bond_scale_[j];
-      const double stiffness_factor = si == sj ? 1.0 / si : 2.0 / (si + sj);
+      const double stiffness_factor = 2.0 / (si + sj);  // 1 / s exactly when si == sj
       const double rb = params.radius_scale > 0.0 ? params.radius_scale * std::min(radius_[i], radius_[j])
                                                   : params.radius * std::min(si, sj);
       const BondConstants c = make_bond_constants(
