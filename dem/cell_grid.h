@@ -37,6 +37,23 @@ class CellGrid {
       }
     }
   }
+  // Calls f(j) for every particle j in the cells that overlap the cube [p - reach, p + reach], in ascending cell
+  // order. Every particle within `reach` of p is visited: a particle outside the box is binned in the border cell
+  // that the clamped coordinate gives, and the clamp is monotone, so its cell lies in the clamped range. Unlike
+  // for_each_near it does not need reach <= the cell edge, so a grid of small cells serves a polydisperse packing
+  // (a fine zone's particles scan a box of their own reach instead of 27 cells sized for the largest pair).
+  template <class F>
+  void for_each_within(const Vec3& p, double reach, F&& f) const {
+    auto cell = [](double v, double lo, int n, const CellGrid& g) { return std::clamp(g.coord(v, lo), 0, n - 1); };
+    const int x0 = cell(p.x - reach, lo_.x, nx_, *this), x1 = cell(p.x + reach, lo_.x, nx_, *this);
+    const int y0 = cell(p.y - reach, lo_.y, ny_, *this), y1 = cell(p.y + reach, lo_.y, ny_, *this);
+    const int z0 = cell(p.z - reach, lo_.z, nz_, *this), z1 = cell(p.z + reach, lo_.z, nz_, *this);
+    for (int z = z0; z <= z1; ++z)
+      for (int y = y0; y <= y1; ++y) {
+        const int row = (z * ny_ + y) * nx_;
+        for (int k = cell_start_[row + x0]; k < cell_start_[row + x1 + 1]; ++k) f(sorted_[k]);
+      }
+  }
   double cell_size() const { return cell_; }
 
  private:

@@ -4,6 +4,10 @@
 
 #include <algorithm>
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 namespace stalklab::dem {
 
 void NeighborList::build(const std::vector<Vec3>& position, const std::vector<double>& radius, double skin,
@@ -18,8 +22,12 @@ void NeighborList::build(const std::vector<Vec3>& position, const std::vector<do
   offsets.assign(static_cast<std::size_t>(n) + 1, 0);
   if (n == 0) { incidence.clear(); return; }
 
-  const double r_max = *std::max_element(radius.begin(), radius.end());
-  grid_.build(position, 2.0 * r_max + skin, /*bulk_box=*/true);
+  // Cells of edge r_min + r_max + skin, each particle scanning the box of its own reach r_i + r_max + skin: with
+  // one radius that is the usual 2-3 cells a side; in a packing with a fine zone the fine particles scan a box
+  // about a third of the 27 cells that the largest pair's reach would need.
+  const auto [r_min_it, r_max_it] = std::minmax_element(radius.begin(), radius.end());
+  const double r_min = *r_min_it, r_max = *r_max_it;
+  grid_.build(position, r_min + r_max + skin, /*bulk_box=*/true);
   auto excluded = [&](int i, int j) {
     if (!excluded_offsets) return false;
     const int* first = excluded_partners->data() + (*excluded_offsets)[i];
@@ -27,41 +35,49 @@ void NeighborList::build(const std::vector<Vec3>& position, const std::vector<do
     return std::binary_search(first, last, j);
   };
 
-  // Pass 1: count partners j > i per particle (parallel, independent per i).
+  // One pass: each thread takes a contiguous range of i and appends, per i, its partners j > i sorted by j to
+  // its own buffer. The buffers, joined in thread order, are the list in (i, j) order for any thread count.
+  int threads = 1;
+#ifdef _OPENMP
+  if (n >= kParallelMin) threads = omp_get_max_threads();
+#endif
+  if (static_cast<int>(thread_j_.size()) < threads) thread_j_.resize(threads);
+  chunk_.assign(static_cast<std::size_t>(threads) + 1, n);  // threads that do not start own an empty range
+  chunk_[0] = 0;
+  for (auto& buf : thread_j_) buf.clear();
   count_.assign(static_cast<std::size_t>(n) + 1, 0);
-#pragma omp parallel for schedule(static) if (n >= kParallelMin)
-  for (int i = 0; i < n; ++i) {
-    int c = 0;
-    const Vec3 pi = position[i];
-    grid_.for_each_near(pi, [&](int j) {
-      if (j <= i) return;
-      const double cut = radius[i] + radius[j] + skin;
-      if (norm2(position[j] - pi) <= cut * cut && !excluded(i, j)) ++c;
-    });
-    count_[i + 1] = c;
+#pragma omp parallel num_threads(threads) if (threads > 1)
+  {
+    int t = 0, nt = 1;
+#ifdef _OPENMP
+    t = omp_get_thread_num();
+    nt = omp_get_num_threads();
+#endif
+    const int i0 = static_cast<int>(static_cast<long long>(n) * t / nt);
+    const int i1 = static_cast<int>(static_cast<long long>(n) * (t + 1) / nt);
+    chunk_[t + 1] = i1;
+    std::vector<int>& buf = thread_j_[t];
+    for (int i = i0; i < i1; ++i) {
+      const std::size_t first = buf.size();
+      const Vec3 pi = position[i];
+      const double ri = radius[i];
+      grid_.for_each_within(pi, ri + r_max + skin, [&](int j) {
+        if (j <= i) return;
+        const double cut = ri + radius[j] + skin;
+        if (norm2(position[j] - pi) <= cut * cut && !excluded(i, j)) buf.push_back(j);
+      });
+      std::sort(buf.begin() + static_cast<std::ptrdiff_t>(first), buf.end());
+      count_[i + 1] = static_cast<int>(buf.size() - first);
+    }
   }
   for (int i = 0; i < n; ++i) count_[i + 1] += count_[i];
   const int np = count_[n];
   pair_i.resize(np);
   pair_j.resize(np);
   history.assign(np, Vec3{});
-
-  // Pass 2: fill and sort each particle's partners by j.
-#pragma omp parallel for schedule(static) if (n >= kParallelMin)
-  for (int i = 0; i < n; ++i) {
-    int k = count_[i];
-    const Vec3 pi = position[i];
-    grid_.for_each_near(pi, [&](int j) {
-      if (j <= i) return;
-      const double cut = radius[i] + radius[j] + skin;
-      if (norm2(position[j] - pi) <= cut * cut && !excluded(i, j)) {
-        pair_i[k] = i;
-        pair_j[k] = j;
-        ++k;
-      }
-    });
-    std::sort(pair_j.begin() + count_[i], pair_j.begin() + k);
-  }
+  for (int t = 0; t < threads; ++t)
+    std::copy(thread_j_[t].begin(), thread_j_[t].end(), pair_j.begin() + count_[chunk_[t]]);
+  for (int i = 0; i < n; ++i) std::fill(pair_i.begin() + count_[i], pair_i.begin() + count_[i + 1], i);
 
   // Carry the contact history over (both lists sorted by (i, j): one merge).
   {

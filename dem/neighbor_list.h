@@ -26,6 +26,8 @@ class NeighborList {
  private:
   CellGrid grid_;
   std::vector<int> count_;           // scratch, reused
+  std::vector<std::vector<int>> thread_j_;  // per-thread partner buffers of one build, reused
+  std::vector<int> chunk_;           // (threads + 1) the first i of each thread's range
   std::vector<int> old_i_, old_j_;
   std::vector<Vec3> old_history_;
 };

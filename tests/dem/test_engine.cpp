@@ -510,5 +510,79 @@ TEST(NeighborList, FarFlungParticlesKeepTheListExactAndTheCellsSmall) {
   EXPECT_LT(grid.cell_size(), 1e-3) << "cells grown to fit the outliers' box";
 }
 
+// A packing with a fine zone (radii 0.2 and 0.06 mm, the fine ones 27x as dense): the list is the brute-force set
+// of pairs within r_i + r_j + skin in (i, j) order, bonded pairs left out, and the same vectors on 1, 2 and 3
+// threads (each thread fills its own range of i; the ranges differ with the thread count).
+TEST(NeighborList, PolydispersePackingIsExactAndIndependentOfTheThreadCount) {
+  std::vector<Vec3> x;
+  std::vector<double> r;
+  std::uint64_t state = 777;
+  auto uniform = [&] {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(state >> 11) * 0x1.0p-53;
+  };
+  for (int i = 0; i < 900; ++i) {  // coarse: a 6 mm cube
+    x.push_back({6e-3 * uniform(), 6e-3 * uniform(), 6e-3 * uniform()});
+    r.push_back(0.2e-3 * (0.9 + 0.2 * uniform()));
+  }
+  for (int i = 0; i < 4000; ++i) {  // fine: a 2 mm slab across it
+    x.push_back({2e-3 + 2e-3 * uniform(), 6e-3 * uniform(), 6e-3 * uniform()});
+    r.push_back(0.06e-3 * (0.9 + 0.2 * uniform()));
+  }
+  x.push_back({-0.5, 0.0, 0.0});  // debris far away, fine and coarse, next to each other
+  r.push_back(0.06e-3);
+  x.push_back({-0.5, 0.25e-3, 0.0});
+  r.push_back(0.2e-3);
+  const int n = static_cast<int>(x.size());
+  const double skin = 0.015e-3;
+  // "Bonds": every third brute-force pair of a particle with an even index, as CSR (ascending partners).
+  std::set<std::pair<int, int>> brute, bonded;
+  for (int i = 0; i < n; ++i)
+    for (int j = i + 1; j < n; ++j) {
+      const double cut = r[i] + r[j] + skin;
+      if (norm2(x[j] - x[i]) > cut * cut) continue;
+      if (i % 2 == 0 && (i + j) % 3 == 0 && j < n - 2) bonded.insert({i, j});
+      else brute.insert({i, j});
+    }
+  std::vector<std::vector<int>> partners(n);
+  for (const auto& [i, j] : bonded) {
+    partners[i].push_back(j);
+    partners[j].push_back(i);
+  }
+  std::vector<int> offsets{0}, flat;
+  for (auto& p : partners) {
+    std::sort(p.begin(), p.end());
+    flat.insert(flat.end(), p.begin(), p.end());
+    offsets.push_back(static_cast<int>(flat.size()));
+  }
+  ASSERT_GT(bonded.size(), 300u);
+  const int saved = omp_get_max_threads();
+  std::vector<std::vector<int>> lists_i, lists_j;
+  for (int threads : {1, 2, 3}) {
+    omp_set_num_threads(threads);
+    NeighborList list;
+    list.build(x, r, skin, &offsets, &flat);
+    list.build(x, r, skin, &offsets, &flat);  // a second build reuses the buffers
+    std::set<std::pair<int, int>> listed;
+    for (int k = 0; k < list.n_pairs(); ++k) {
+      listed.insert({list.pair_i[k], list.pair_j[k]});
+      if (k > 0) {
+        EXPECT_TRUE(list.pair_i[k - 1] < list.pair_i[k] ||
+                    (list.pair_i[k - 1] == list.pair_i[k] && list.pair_j[k - 1] < list.pair_j[k]))
+            << "pair " << k << " out of (i, j) order";
+      }
+    }
+    EXPECT_EQ(listed, brute) << threads << " threads";
+    lists_i.push_back(list.pair_i);
+    lists_j.push_back(list.pair_j);
+  }
+  omp_set_num_threads(saved);
+  EXPECT_TRUE(brute.count({n - 2, n - 1}));
+  EXPECT_EQ(lists_i[0], lists_i[1]);
+  EXPECT_EQ(lists_j[0], lists_j[1]);
+  EXPECT_EQ(lists_i[0], lists_i[2]);
+  EXPECT_EQ(lists_j[0], lists_j[2]);
+}
+
 }  // namespace
 }  // namespace stalklab::dem
