@@ -24,6 +24,7 @@ probes=(
   "axial_fibres_30deg|--axial-bond-angle-deg 30 --axial-stiffness-factor 4 --axial-strength-factor 4"
   "blade_0.1mm|SHEAR_ONLY --blade-thickness-mm 0.1"
   "particles_0.15mm|--particle-radius-mm 0.15 --bond-radius-mm 0.135"
+  "tau_over_sigma_2|--tau-max 3.2e7"
 )
 
 jobs_running() { jobs -rp | wc -l; }

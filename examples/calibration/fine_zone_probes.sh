@@ -10,7 +10,7 @@
 # This runs the committed set (calibration/stalk.toml) with a fine zone: sharp and graded, 0.12 and 0.1 mm, 4 and
 # 8 mm wide, and a zone of r = 0.1999 mm (the zone's packing path with lambda ~ 1), and prints sigma_c, F_max, their ratio and where the bending breaks lie, beside the uniform packings of
 # the resolution series (out/resolution, when present). Finished runs (their summary.json) are kept.
-#   bash examples/calibration/fine_zone_probes.sh [OUT]     (about 2 h on 2 cores)
+#   bash examples/calibration/fine_zone_probes.sh [OUT]     (about 4 h on 2 cores)
 set -euo pipefail
 here="$(cd "$(dirname "$0")/../.." && pwd)"
 bin="$here/build/stalklab"
@@ -35,6 +35,9 @@ run bend 0.12 8 1.5 1
 run bend 0.1 4 1.5 1
 for seed in 1 2; do run bend 0.1999 4 1.5 "$seed"; done                  # the zone's packing path at lambda ~ 1
 for r in 0.12 0.1; do run shear "$r" 4 0 1; run bend "$r" 4 0 1; done   # sharp zones
+run shear 0.1 4 1.5 1; run shear 0.08 4 1.5 1                            # finer graded zones, several packings
+run bend 0.1 4 1.5 2
+for seed in 1 2 3; do run bend 0.08 4 1.5 "$seed"; done
 wait
 
 python3 - "$out" "$here/out/resolution" <<'PY'
@@ -76,5 +79,31 @@ for config, e in rows.items():
     q = b / f if b is not None and f is not None else None
     print(f"| {config} | {e['particles']} | {cell(b, '.3f')} | {cell(f, '.2f')} | {cell(q, '.3f')} | "
           f"{cell(e.get('where'), '.2f')} |")
+
+# Graded 4 mm zones over their packings: the ratio of the means, and the smallest error that one common strength
+# factor leaves on both targets, e = |q - q*| / (q + q*) (lab::strength_scaling_bound).
+q_star = 6.75 / 8.62
+groups = {}
+for config, e in rows.items():
+    if config.startswith("uniform") or "_t1.5_" not in config or "_w4_" not in config:
+        continue
+    g = groups.setdefault(config.split("_")[0][1:], {"bend": [], "shear": []})
+    for k in ("bend", "shear"):
+        if k in e:
+            g[k].append(e[k])
+print()
+print("| fine radius [mm] | bending packings | sigma_c [MPa] mean +- SD | shear packings | F_max [N] mean +- SD | "
+      "ratio of means [MPa/N] (window 0.745-0.832) | e after strength scaling |")
+print("|---:|---:|---:|---:|---:|---:|---:|")
+def ms(v):
+    if not v:
+        return "-"
+    return f"{statistics.mean(v):.3f} +- {statistics.stdev(v):.3f}" if len(v) > 1 else f"{v[0]:.3f}"
+for r in sorted(groups, key=float, reverse=True):
+    g = groups[r]
+    q = statistics.mean(g["bend"]) / statistics.mean(g["shear"]) if g["bend"] and g["shear"] else None
+    e = abs(q - q_star) / (q + q_star) if q is not None else None
+    print(f"| {r} | {len(g['bend'])} | {ms(g['bend'])} | {len(g['shear'])} | {ms(g['shear'])} | "
+          f"{format(q, '.3f') if q is not None else '-'} | {format(100 * e, '.1f') + ' %' if e is not None else '-'} |")
 PY
 echo "runs: $out"
