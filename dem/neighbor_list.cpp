@@ -23,8 +23,8 @@ void NeighborList::build(const std::vector<Vec3>& position, const std::vector<do
   if (n == 0) { incidence.clear(); return; }
 
   // Cells of edge r_min + r_max + skin, each particle scanning the box of its own reach r_i + r_max + skin: with
-  // one radius that is the usual 2-3 cells a side; in a packing with a fine zone the fine particles scan a box
-  // about a third of the 27 cells that the largest pair's reach would need.
+  // one radius that is the usual 2-3 cells a side; in a packing with a fine zone the fine particles scan about a
+  // third of the volume of the 27 cells sized for the largest pair.
   const auto [r_min_it, r_max_it] = std::minmax_element(radius.begin(), radius.end());
   const double r_min = *r_min_it, r_max = *r_max_it;
   grid_.build(position, r_min + r_max + skin, /*bulk_box=*/true);

@@ -474,16 +474,21 @@ TEST(StalkBuilder, BadSpecNamesTheKey) {
 namespace stalklab::dem {
 namespace {
 
+// A small deterministic uniform [0, 1) stream (64-bit LCG) for the neighbour-list clouds.
+struct Uniform01 {
+  std::uint64_t state;
+  double operator()() {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(state >> 11) * 0x1.0p-53;
+  }
+};
+
 // The neighbour list lists exactly the pairs within r_i + r_j + skin (brute force), also when a few particles have
 // flown far from the rest: then the grid bins over the bulk's box and keeps its small cells.
 TEST(NeighborList, FarFlungParticlesKeepTheListExactAndTheCellsSmall) {
   std::vector<Vec3> x;
   std::vector<double> r;
-  std::uint64_t state = 12345;
-  auto uniform = [&] {
-    state = state * 6364136223846793005ull + 1442695040888963407ull;
-    return static_cast<double>(state >> 11) * 0x1.0p-53;
-  };
+  Uniform01 uniform{12345};
   for (int i = 0; i < 3000; ++i) {
     x.push_back({4e-3 * uniform(), 4e-3 * uniform(), 4e-3 * uniform()});
     r.push_back(0.1e-3);
@@ -510,17 +515,13 @@ TEST(NeighborList, FarFlungParticlesKeepTheListExactAndTheCellsSmall) {
   EXPECT_LT(grid.cell_size(), 1e-3) << "cells grown to fit the outliers' box";
 }
 
-// A packing with a fine zone (radii 0.2 and 0.06 mm, the fine ones 27x as dense): the list is the brute-force set
+// A packing with a fine zone (radii 0.2 and 0.06 mm, 13x as many fine ones per volume): the list is the brute-force set
 // of pairs within r_i + r_j + skin in (i, j) order, bonded pairs left out, and the same vectors on 1, 2 and 3
 // threads (each thread fills its own range of i; the ranges differ with the thread count).
 TEST(NeighborList, PolydispersePackingIsExactAndIndependentOfTheThreadCount) {
   std::vector<Vec3> x;
   std::vector<double> r;
-  std::uint64_t state = 777;
-  auto uniform = [&] {
-    state = state * 6364136223846793005ull + 1442695040888963407ull;
-    return static_cast<double>(state >> 11) * 0x1.0p-53;
-  };
+  Uniform01 uniform{777};
   for (int i = 0; i < 900; ++i) {  // coarse: a 6 mm cube
     x.push_back({6e-3 * uniform(), 6e-3 * uniform(), 6e-3 * uniform()});
     r.push_back(0.2e-3 * (0.9 + 0.2 * uniform()));
