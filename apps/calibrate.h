@@ -34,6 +34,8 @@ struct CalibrateOptions {
   int direct_seeds = 1;                  // packings averaged per direct-search evaluation
   int max_evaluations = 8;               // direct-search budget (simulator evaluations); 0 = skip it
   bool direct_only = false;              // skip the response-surface stages: direct search from the start file
+  bool verify_only = false;              // no designs, no search: verify the start file's bond set as it is
+  std::string stalk_file;                // the start file, also passed to every run; empty: the default stalk
   int verify_seeds = 3;                  // packings of the verification
   bool check_rate = true;                // verification also at half the loading speed (one seed)
   std::string levels_bending;            // CSV levels table (code,kn_N_per_m3,kt_N_per_m3,Rj_m); empty: built-in

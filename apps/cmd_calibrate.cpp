@@ -252,7 +252,8 @@ SettingResult calibrate_setting(const CalibrateOptions& opt, bool feedback, cons
   std::vector<std::string> plot_notes;
   dem::BondParams bond = stalk.bond;
   const bool do_bend = opt.what != "shear", do_shear = opt.what != "bending";
-  const bool designs = !opt.direct_only;
+  const bool designs = !opt.direct_only && !opt.verify_only;
+  const bool search = do_bend && do_shear && opt.max_evaluations > 0 && !opt.verify_only;
 
   std::vector<lab::Factor> bf = builtin_bending_levels(), sf = builtin_shear_levels();
   std::vector<BondField> bfields = {BondField::kNormalStiffness, BondField::kShearStiffness, BondField::kRadius};
@@ -302,11 +303,14 @@ SettingResult calibrate_setting(const CalibrateOptions& opt, bool feedback, cons
                                             feedback, lab::kPaperShearForce),
                      "Shear: 3x3 design over (sigma_max, tau_max)", "Stiffness from the stage before.", 1.0, "N");
   }
-  if (do_bend && do_shear && opt.max_evaluations == 0) {
+  if (opt.verify_only) {
+    md << "### Designs and direct search\n\nSkipped (--verify-only): the verification below is of the starting "
+          "stalk file's bond set as it is.\n\n";
+  } else if (do_bend && do_shear && opt.max_evaluations == 0) {
     md << "### Direct search\n\nSkipped (--max-evaluations 0): the verification below is of the response surfaces' "
           "answer.\n\n";
   }
-  if (do_bend && do_shear && opt.max_evaluations > 0) {
+  if (search) {
     lab::DirectStageSpec d;
     d.start = bond;
     // From the surfaces' answer the search stays near it; from a start file alone it may have to go further.
@@ -461,16 +465,21 @@ int run_calibrate_command(const CalibrateOptions& opt) {
     throw std::invalid_argument("calibrate --direct-only: the direct search needs both tests ('all') and "
                                 "--max-evaluations > 0 (got '" + opt.what + "', " +
                                 std::to_string(opt.max_evaluations) + ")");
+  if (opt.verify_only && opt.direct_only)
+    throw std::invalid_argument("calibrate: --verify-only and --direct-only exclude each other (--verify-only runs no "
+                                "search; --direct-only runs one)");
   const double t0 = now_s();
   const fs::path out = opt.out;
   ensure_directory(out);
-  lab::StalkParameters start = lab::default_stalk_parameters();
+  lab::StalkParameters start =
+      opt.stalk_file.empty() ? lab::default_stalk_parameters() : lab::load_stalk_toml(opt.stalk_file);
   // Packing scatter is part of the method (centre repeats, verification over seeds): a lattice has none.
   const bool was_fcc = start.spec.packing == dem::Packing::kFcc;
   if (was_fcc) start.spec.packing = dem::Packing::kRandomDense;
   // The runs' other stalk fields come from a copy of the starting parameters, so that writing the new default
   // file at the end does not change what finished runs meant.
   RunProtocolSettings ps = opt.protocol;
+  if (ps.stalk_file.empty() && !opt.stalk_file.empty() && !was_fcc) ps.stalk_file = opt.stalk_file;  // as validate
   if (ps.stalk_file.empty()) {
     ps.stalk_file = (out / "start_stalk.toml").string();
     write_file_atomic(ps.stalk_file, to_stalk_toml(start, "the stalk parameters the calibration started from (" +

@@ -298,6 +298,13 @@ int main(int argc, char** argv) {
   cmd_cal->add_flag("--direct-only", cal.direct_only,
                     "skip the response-surface stages: direct search on the simulator from the starting stalk file "
                     "(multipliers 0.4-2.5; needs 'all' and --max-evaluations > 0)");
+  cmd_cal->add_flag("--verify-only", cal.verify_only,
+                    "no designs and no search: verify the starting stalk file's bond set as it is (packings, rate "
+                    "check) and write it when it passes; runs that `validate --stalk` finished in the same --out "
+                    "are reused");
+  cmd_cal->add_option("--stalk", cal.stalk_file, "starting stalk file, passed as it is to every run (default: the "
+                                                 "default stalk, copied to OUT/start_stalk.toml)")
+      ->check(CLI::ExistingFile);
   cmd_cal->add_option("--verify-seeds", cal.verify_seeds, "packings of the verification runs")->capture_default_str()
       ->check(CLI::Range(2, 50));
   cmd_cal->add_flag("!--no-rate-check", cal.check_rate, "skip the half-speed rerun of the verification");

@@ -148,4 +148,24 @@ cmp -s "$out/val.json" "$out/val/validate.json" || { echo "validate: stdout and 
 if grep -q "done in" "$out/val2.err"; then echo "validate: the rerun ran again"; cat "$out/val2.err"; exit 1; fi
 [ "$(ls -d "$out"/val/runs/*/ | wc -l)" = 4 ] || { ls "$out/val/runs"; exit 1; }
 cmp -s "$out/val.json" "$out/val2.json" || { echo "validate: the rerun changed the result"; exit 1; }
+# calibrate --verify-only verifies that file's bond set as it is: it reuses validate's four runs (no design, no
+# search, nothing run again) and reports the same means; it writes the file only with --write
+"$tool" calibrate all --verify-only --stalk "$out/coarse.toml" --verify-seeds 2 -j 2 --no-rate-check \
+  --write "$out/cal_written.toml" --out "$out/val" > "$out/cal.log" 2>&1 && rc=0 || rc=$?
+[ "$rc" = 3 ] || { echo "calibrate --verify-only: exit $rc (a coarse stalk fails the verification: 3)"; cat "$out/cal.log"; exit 1; }
+if grep -q "done in" "$out/cal.log"; then echo "calibrate --verify-only ran again"; cat "$out/cal.log"; exit 1; fi
+[ "$(ls -d "$out"/val/runs/*/ | wc -l)" = 4 ] || { ls "$out/val/runs"; exit 1; }
+grep -q "Skipped (--verify-only)" "$out/val/report.md" || { cat "$out/val/report.md"; exit 1; }
+[ ! -e "$out/cal_written.toml" ] || { echo "calibrate --verify-only wrote a failed set"; exit 1; }
+python3 - "$out/val.json" "$out/val/calibration.json" <<'PY'
+import json, sys
+v, c = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))["feedback_on"]
+for key, test in (("sigma_c_Pa", "bending"), ("F_shear_max_N", "shear")):
+    m = c["verification_" + test]["mean"]
+    assert abs(m - v[key]) <= 1e-9 * abs(v[key]), (key, m, v[key])
+assert "direct" not in c and "bending_design" not in c and "shear_design" not in c, sorted(c)
+PY
+if "$tool" calibrate all --verify-only --direct-only --out "$out/calbad" > "$out/calbad.log" 2>&1; then
+  echo "--verify-only with --direct-only accepted"; exit 1; fi
+grep -q -- "--verify-only and --direct-only exclude each other" "$out/calbad.log" || { cat "$out/calbad.log"; exit 1; }
 echo "cli smoke: ok"

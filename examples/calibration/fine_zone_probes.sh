@@ -93,7 +93,7 @@ for config, e in rows.items():
             g[k].append(e[k])
 print()
 print("| fine radius [mm] | bending packings | sigma_c [MPa] mean +- SD | shear packings | F_max [N] mean +- SD | "
-      "ratio of means [MPa/N] (window 0.745-0.832) | e after strength scaling |")
+      "ratio of means [MPa/N] (window 0.745-0.823) | e after strength scaling |")
 print("|---:|---:|---:|---:|---:|---:|---:|")
 def ms(v):
     if not v:
