@@ -44,10 +44,10 @@ class CellGrid {
   // (a fine zone's particles scan a box of their own reach instead of 27 cells sized for the largest pair).
   template <class F>
   void for_each_within(const Vec3& p, double reach, F&& f) const {
-    auto cell = [](double v, double lo, int n, const CellGrid& g) { return std::clamp(g.coord(v, lo), 0, n - 1); };
-    const int x0 = cell(p.x - reach, lo_.x, nx_, *this), x1 = cell(p.x + reach, lo_.x, nx_, *this);
-    const int y0 = cell(p.y - reach, lo_.y, ny_, *this), y1 = cell(p.y + reach, lo_.y, ny_, *this);
-    const int z0 = cell(p.z - reach, lo_.z, nz_, *this), z1 = cell(p.z + reach, lo_.z, nz_, *this);
+    auto cell = [this](double v, double lo, int n) { return std::clamp(coord(v, lo), 0, n - 1); };
+    const int x0 = cell(p.x - reach, lo_.x, nx_), x1 = cell(p.x + reach, lo_.x, nx_);
+    const int y0 = cell(p.y - reach, lo_.y, ny_), y1 = cell(p.y + reach, lo_.y, ny_);
+    const int z0 = cell(p.z - reach, lo_.z, nz_), z1 = cell(p.z + reach, lo_.z, nz_);
     for (int z = z0; z <= z1; ++z)
       for (int y = y0; y <= y1; ++y) {
         const int row = (z * ny_ + y) * nx_;
