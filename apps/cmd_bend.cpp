@@ -54,6 +54,10 @@ int run_bend_command(const BendOptions& opt) {
   std::printf("sigma_c = %.3f MPa = 8 F L3 / (pi D^3), L3 %.0f mm   (paper: 6.75 MPa)\n", r.sigma_c * 1e-6,
               spec.rig.span * 1e3);
   print_bonds(r.utilisation_at_f_max, r.broken_bonds, r.broken_by_mode);
+  if (r.stopped_at_failure)
+    std::printf("ended at %.2f mm of the %.1f mm stroke: the stalk had failed (the force stayed below half its peak "
+                "for %.1f mm; --full-stroke runs it all)\n",
+                r.travel_end * 1e3, spec.stroke * 1e3, spec.stop_after_failure * 1e3);
   std::printf("\n");
 
   nlohmann::json summary = r.summary(spec);
@@ -62,13 +66,20 @@ int run_bend_command(const BendOptions& opt) {
     half.probe_speed = 0.5 * spec.probe_speed;
     const lab::BendResult h = run_one(half, "rate check (half speed)");
     const double change = (h.f_max - r.f_max) / r.f_max;
+    // Where F_max is linear in the speed (a failing stalk below 0.2 m/s: BendSpec::probe_speed), the two runs give
+    // its zero-speed limit: F(v/2) - (F(v) - F(v/2)).
+    const double f0 = 2.0 * h.f_max - r.f_max, s0 = 2.0 * h.sigma_c - r.sigma_c;
     std::printf("rate check: F_max %.3f N at %.3f m/s vs %.3f N at %.3f m/s: change %+.2f %%\n", h.f_max,
                 half.probe_speed, r.f_max, spec.probe_speed, 100.0 * change);
+    std::printf("            linear in the speed, the zero-speed limit would be F_max %.3f N, sigma_c %.3f MPa "
+                "(%+.2f %% from this run)\n", f0, s0 * 1e-6, 100.0 * (f0 / r.f_max - 1.0));
     summary["rate_check"] = {{"probe_speed_m_per_s", half.probe_speed},
                              {"F_max_N", h.f_max},
                              {"sigma_c_Pa", h.sigma_c},
                              {"kinetic_to_work_max", h.kinetic_to_work_max},
                              {"F_max_relative_change", change},
+                             {"F_max_linear_zero_speed_N", f0},
+                             {"sigma_c_linear_zero_speed_Pa", s0},
                              {"wall_s", h.wall_s}};
   }
   summary["version"] = STALKLAB_VERSION;

@@ -437,13 +437,21 @@ SettingResult calibrate_setting(const CalibrateOptions& opt, bool feedback, cons
         continue;
       }
       const double ch = res[i].value / fast[i].value - 1.0;
-      R.json[std::string("rate_check_") + lab::to_string(req[i].test)] = {{"full_speed", fast[i].value},
-                                                                           {"half_speed", res[i].value},
-                                                                           {"relative_change", ch}};
+      nlohmann::json& rc = R.json[std::string("rate_check_") + lab::to_string(req[i].test)];
+      rc = {{"full_speed", fast[i].value}, {"half_speed", res[i].value}, {"relative_change", ch}};
       std::printf("[%s] %s: %+.2f %% at half speed\n", tag.c_str(), lab::to_string(req[i].test), 100 * ch);
-      char b[160];
+      char b[200];
       std::snprintf(b, sizeof b, " %s %+.2f %%;", lab::to_string(req[i].test), 100 * ch);
       md << b;
+      if (req[i].test == CalibTest::kBending) {  // linear in the speed below 0.2 m/s (lab::BendSpec::probe_speed)
+        const double zero = 2.0 * res[i].value - fast[i].value;
+        rc["linear_zero_speed"] = zero;
+        std::printf("[%s] bending, linear in the speed: %.4g MPa at zero speed (%+.2f %% from seed 1 at full "
+                    "speed)\n", tag.c_str(), zero * 1e-6, 100 * (zero / fast[i].value - 1.0));
+        std::snprintf(b, sizeof b, " bending's linear zero-speed limit %.4g MPa (%+.2f %%);", zero * 1e-6,
+                      100 * (zero / fast[i].value - 1.0));
+        md << b;
+      }
     }
     md << "\n";
   }

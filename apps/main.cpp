@@ -181,6 +181,9 @@ int main(int argc, char** argv) {
   cmd_bend->add_option("--stroke-mm", stroke_mm, "probe stroke [mm]")->capture_default_str()->check(CLI::PositiveNumber);
   cmd_bend->add_option("--speed-mm-per-s", speed_mm_per_s, "probe speed [mm/s] (quasi-static: see --check-rate)")
       ->capture_default_str()->check(CLI::PositiveNumber);
+  bool full_stroke = false;
+  cmd_bend->add_flag("--full-stroke", full_stroke,
+                     "run the whole stroke (default: end 1 mm after the force has fallen below half its peak)");
   cmd_bend->add_option("--local-damping", bend.spec.local_damping, "Cundall local damping alpha in [0, 1)")
       ->capture_default_str()->check(CLI::Range(0.0, 0.99));
   cmd_bend->add_option("--torque-feedback", feedback, "apply bond moments to the particles: on | off (EDEM internal)")
@@ -462,6 +465,7 @@ int main(int argc, char** argv) {
       bend.spec.rig.span = span_mm * 1e-3;
       bend.spec.stroke = stroke_mm * 1e-3;
       bend.spec.probe_speed = speed_mm_per_s * 1e-3;
+      if (full_stroke) bend.spec.stop_after_failure = -1.0;
       bend.spec.bond_torque_feedback = feedback == "on";
       bend.spec.stalk = bend_stalk.resolve(bend.spec.bond_torque_feedback, bend.stalk_source);
       bend.spec.geometry = bend_rig == "walls" ? lab::RigGeometry::kWalls : lab::RigGeometry::kMesh;

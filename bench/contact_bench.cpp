@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 
 #include "dem/simulation.h"
@@ -86,7 +87,10 @@ ProtocolTiming time_default_shear() {
 ProtocolTiming time_default_bend() {
   const lab::BendSpec spec;
   const lab::BendResult r = lab::run_bend(spec);
-  return {"bend (default stalk, 6 mm stroke)", r.wall_s, static_cast<long long>(r.steps), r.particles};
+  char name[120];  // the protocol as users run it: it ends once the stalk has failed
+  std::snprintf(name, sizeof name, "bend (default stalk, %.2f m/s, %.2f of %.0f mm)", spec.probe_speed,
+                r.travel_end * 1e3, spec.stroke * 1e3);
+  return {name, r.wall_s, static_cast<long long>(r.steps), r.particles};
 }
 
 }  // namespace stalklab::bench

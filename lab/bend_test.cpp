@@ -21,6 +21,8 @@ void BendSpec::validate() const {
   if (curve_points < 10) bad("curve_points", curve_points, ">= 10");
   if (!(ramp >= 0.0)) bad("ramp", ramp, ">= 0 m");
   if (!(rig.span > 0.0 && rig.span < stalk.length)) bad("span", rig.span, "0 < span < stalk length");
+  if (stop_after_failure == 0.0 || std::isnan(stop_after_failure))
+    bad("stop_after_failure", stop_after_failure, "> 0 m of travel, or < 0 for the whole stroke");
 }
 
 BendResult run_bend(const BendSpec& spec, const BendProgress& progress, const StepObserver& on_step) {
@@ -42,6 +44,15 @@ BendResult run_bend(const BendSpec& spec, const BendProgress& progress, const St
 
   BendResult res;
   record_run_start(res, sim, stalk.stats, omp_get_max_threads());
+  double last_loaded = 0.0;  // probe travel of the latest sample at or above half the peak force [m]
+  StrokeDriver driver = r.driver;
+  if (spec.stop_after_failure > 0.0) {
+    driver.finished = [&] {  // asked only before the stroke's last step
+      res.stopped_at_failure =
+          !sim.breaks().empty() && res.curve.back().deflection - last_loaded >= spec.stop_after_failure;
+      return res.stopped_at_failure;
+    };
+  }
   auto sample = [&](const StrokeSample& s) {
     CurvePoint p;
     p.deflection = s.travel;
@@ -55,6 +66,7 @@ BendResult run_bend(const BendSpec& spec, const BendProgress& progress, const St
       res.deflection_at_f_max = p.deflection;
       res.utilisation_at_f_max = bond_utilisation(sim);
     }
+    if (p.force >= 0.5 * res.f_max) last_loaded = p.deflection;
   };
   auto report = [&](double fraction, std::int64_t steps) {
     if (!progress) return;
@@ -63,8 +75,9 @@ BendResult run_bend(const BendSpec& spec, const BendProgress& progress, const St
     res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     progress(fraction, res);
   };
-  const std::int64_t total = run_stroke(sim, profile, r.driver, spec.curve_points, sample, report, on_step);
+  const std::int64_t total = run_stroke(sim, profile, driver, spec.curve_points, sample, report, on_step);
   res.steps = total;
+  res.travel_end = res.curve.empty() ? 0.0 : res.curve.back().deflection;
   const double d = spec.stalk.diameter;
   res.sigma_c = 8.0 * res.f_max * spec.rig.span / (dem::kPi * d * d * d);
   record_run_end(res, sim, spec.stroke, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
@@ -100,6 +113,9 @@ nlohmann::json BendResult::summary(const BendSpec& spec) const {
   j["rig_geometry"] = to_string(spec.geometry);
   j["span_m"] = spec.rig.span;
   j["stroke_m"] = spec.stroke;
+  j["stop_after_failure_m"] = spec.stop_after_failure > 0.0 ? nlohmann::json(spec.stop_after_failure) : nlohmann::json();
+  j["stopped_at_failure"] = stopped_at_failure;
+  j["travel_end_m"] = travel_end;
   j["stalk"] = stalk_json(spec.stalk, stalk);
   j["bond"] = bond_json(spec.stalk.bond);
   return j;

@@ -26,13 +26,24 @@ struct BendSpec {
   double stroke = 6e-3;           // [m] paper: 2 mm/s for 3 s
   // Quasi-static loading (DESIGN.md): the paper's 2 mm/s would take ~4e7 steps. The probe runs faster and the
   // particles carry Cundall local damping; every run reports its kinetic-to-work ratio, and --check-rate reruns at
-  // half the speed to show that F_max does not depend on it.
-  double probe_speed = 0.4;       // [m/s]
+  // half the speed and states the change in F_max. A stalk that fails is rate-dependent well below the
+  // kinetic/work bound: the committed set (r = 0.2 mm, seed 1) bends at 4.265, 3.713, 3.561 and 3.488 MPa at
+  // 0.4, 0.2, 0.1 and 0.05 m/s. Below 0.2 m/s that is linear in the speed (a viscous term, 1.5 MPa per m/s), so
+  // its zero-speed limit is 3.41 MPa (3.409 from 0.2 and 0.1 m/s, 3.415 from 0.1 and 0.05 m/s) and 0.1 m/s is
+  // 4.3 % above it (docs/calibration/bond_ratio_study.md, "The bending test's loading rate"); --check-rate
+  // prints the linear extrapolation.
+  double probe_speed = 0.1;       // [m/s]
   double local_damping = 0.3;     // Cundall alpha
   double ramp = 0.2e-3;           // [m] probe travel over which its speed ramps up linearly from zero;
                                   // runs use min(ramp, stroke / 5) so that short strokes keep a constant-speed part
   double effective_ramp() const { return ramp < 0.2 * stroke ? ramp : 0.2 * stroke; }
   LoadProfile profile() const { return {probe_speed, effective_ramp(), stroke}; }
+  // The run ends once the stalk has failed: bonds have broken and the probe force has stayed below half its peak
+  // over this much travel. The rest of the stroke only folds the broken stalk, so F_max and sigma_c are those of
+  // the whole stroke unless the folded halves later carry more than the intact stalk did (the test
+  // `Bend.StopAfterFailureKeepsTheFullStrokePeak` checks a failing stalk against its full stroke). < 0: the whole
+  // stroke (`stalklab bend --full-stroke`).
+  double stop_after_failure = 1e-3;  // [m]
   bool bond_torque_feedback = true;
   RigGeometry geometry = RigGeometry::kMesh;  // mesh rig, or analytic cylinders as the cross-check
   double dt = 0.0;                // [s], 0 = automatic
@@ -55,6 +66,8 @@ struct BendResult {
   double sigma_c = 0.0;           // [Pa] 8 F_max L3 / (pi D^3)
   double kinetic_to_work_max = 0.0;  // max KE/W over the samples past 10 % of the stroke
   int particles = 0, bonds = 0, broken_bonds = 0;
+  bool stopped_at_failure = false;   // the run ended before the stroke's end (BendSpec::stop_after_failure)
+  double travel_end = 0.0;           // [m] probe travel at the run's end
   std::map<std::string, int> broken_by_mode;
   std::int64_t steps = 0;
   double dt = 0.0;                // [s]

@@ -44,6 +44,9 @@ void CrosscheckSettings::validate() const {
   if (!(shear_blade_speed > 0.0))
     throw std::invalid_argument("crosscheck.shear_blade_speed = " + std::to_string(shear_blade_speed) +
                                 " (valid: > 0 m/s)");
+  if (!(bend_probe_speed > 0.0))
+    throw std::invalid_argument("crosscheck.bend_probe_speed = " + std::to_string(bend_probe_speed) +
+                                " (valid: > 0 m/s)");
   if (!(bending_strength > 0.0))
     throw std::invalid_argument("crosscheck.bending_strength = " + std::to_string(bending_strength) +
                                 " (valid: > 0 Pa)");
@@ -98,6 +101,7 @@ void apply_point(dem::StalkSpec& stalk, const CrosscheckPoint& p, const Crossche
 BendSpec crosscheck_bend_spec(const CrosscheckPoint& p, const CrosscheckSettings& s, bool torque_feedback) {
   BendSpec spec;
   apply_point(spec.stalk, p, s);
+  spec.probe_speed = s.bend_probe_speed;
   spec.bond_torque_feedback = torque_feedback;
   return spec;
 }

@@ -22,6 +22,10 @@ struct CrosscheckSettings {
   // [m/s] blade speed of the shear points: faster than the shear protocol's default (0.1 m/s), which makes the
   // forces rate-dependent (upper bounds) but does not change what the cross-check shows (docs/validation/).
   double shear_blade_speed = 0.4;
+  // [m/s] probe speed of the bending points: faster than the bending protocol's default (0.1 m/s), as the
+  // cross-check compares trends across the design points; at half this speed its F_max moved by -1.4 % at the
+  // centre point and -2.8 % at point 1 (docs/validation/edem_crosscheck.md), far less than the points differ.
+  double bend_probe_speed = 0.4;
   void validate() const;                // throws std::invalid_argument naming the key
 };
 

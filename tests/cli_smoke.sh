@@ -7,8 +7,10 @@ tool=$1
 repo=$(cd "$(dirname "$0")/.." && pwd)
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
-"$tool" --help | grep -q bend
-"$tool" bend --help | grep -q -- --check-rate
+# Help texts go to a file before grep -q reads them: grep exits at its first match, and under pipefail the tool
+# would fail on SIGPIPE writing the rest.
+"$tool" --help > "$out/help"; grep -q bend "$out/help"
+"$tool" bend --help > "$out/help"; grep -q -- --check-rate "$out/help"
 "$tool" bend --length-mm 14 --span-mm 10 --stroke-mm 0.2 --speed-mm-per-s 500 --out "$out/bend" > "$out/log" 2>&1
 for f in curve.csv breaks.csv summary.json; do
   [ -s "$out/bend/$f" ] || { echo "missing $f"; cat "$out/log"; exit 1; }
@@ -17,6 +19,18 @@ head -1 "$out/bend/curve.csv" | grep -q '^deflection_m,force_N'
 grep -q '"F_max_N"' "$out/bend/summary.json"
 grep -q 'sigma_c' "$out/log"
 grep -q "wrote $out/bend" "$out/log"
+# --check-rate: the half-speed run and the linear zero-speed limit 2 F(v/2) - F(v) in the summary
+"$tool" bend --length-mm 14 --span-mm 10 --stroke-mm 0.1 --speed-mm-per-s 500 --particle-radius-mm 0.35 --check-rate \
+  --out "$out/bendrate" > "$out/rlog" 2>&1 || { cat "$out/rlog"; exit 1; }
+grep -q 'zero-speed limit' "$out/rlog" || { echo "bend --check-rate: no zero-speed limit"; cat "$out/rlog"; exit 1; }
+python3 - "$out/bendrate/summary.json" <<'PY' || exit 1
+import json, sys
+s = json.load(open(sys.argv[1]))
+r = s["rate_check"]
+assert abs(r["probe_speed_m_per_s"] - 0.25) < 1e-12, r
+f0 = 2 * r["F_max_N"] - s["F_max_N"]
+assert abs(r["F_max_linear_zero_speed_N"] - f0) <= 1e-9 * abs(f0), (r, s["F_max_N"])
+PY
 if "$tool" bend --packing hexagonal > "$out/bad" 2>&1; then echo "bad packing accepted"; exit 1; fi
 grep -q -- '--packing' "$out/bad"
 if "$tool" bend --length-mm 14 --span-mm 20 --stroke-mm 0.2 --out "$out/b2" > "$out/bad2" 2>&1; then echo "span > length accepted"; exit 1; fi
@@ -40,7 +54,7 @@ if "$tool" render "$out/nothing-here" > "$out/rbad" 2>&1; then echo "render of a
 printf 'name = "x"\nmaterial = "steel"\nspeeed = 1\n' > "$out/bad.toml"
 if "$tool" tool check "$out/bad.toml" > "$out/tbad" 2>&1; then echo "unknown tool key accepted"; exit 1; fi
 grep -q "bad.toml:speeed" "$out/tbad" || { cat "$out/tbad"; exit 1; }
-"$tool" crosscheck edem --help | grep -q -- --torque-feedback
+"$tool" crosscheck edem --help > "$out/help"; grep -q -- --torque-feedback "$out/help"
 # a sweep of short bending runs as two processes: rows, a rerun that reuses them, a bad sweep file
 cat > "$out/sweep.toml" <<'TOML'
 protocol = "bend"
@@ -61,8 +75,8 @@ grep -q "2 reused" "$out/swlog2" || { cat "$out/swlog2"; exit 1; }
 printf 'protocol = "bend"\n[grid]\nspan = [10]\n' > "$out/badsweep.toml"
 if "$tool" sweep "$out/badsweep.toml" > "$out/swbad" 2>&1; then echo "bad sweep option accepted"; exit 1; fi
 grep -q "badsweep.toml:grid.span: 'span' is not an option of \`stalklab bend\`" "$out/swbad" || { cat "$out/swbad"; exit 1; }
-"$tool" calibrate --help | grep -q -- --levels-bending
-"$tool" validate --help | grep -q -- --seeds
+"$tool" calibrate --help > "$out/help"; grep -q -- --levels-bending "$out/help"
+"$tool" validate --help > "$out/help"; grep -q -- --seeds "$out/help"
 printf '[bond]\nkn = 1\n' > "$out/badstalk.toml"
 if "$tool" bend --stalk "$out/badstalk.toml" > "$out/sbad" 2>&1; then echo "bad stalk file accepted"; exit 1; fi
 grep -q "badstalk.toml:bond.kn: unknown key" "$out/sbad" || { cat "$out/sbad"; exit 1; }
@@ -71,7 +85,7 @@ grep -q "stalklab: error: .*badstalk.toml:bond.kn: unknown key" "$out/sbad2" || 
 printf '[rind]\nstrength_factor = -2\n' > "$out/badrind.toml"
 if "$tool" shear --stalk "$out/badrind.toml" > "$out/rbad" 2>&1; then echo "bad rind table accepted"; exit 1; fi
 grep -q "badrind.toml:rind.strength_factor: -2 is out of range" "$out/rbad" || { cat "$out/rbad"; exit 1; }
-"$tool" bend --help | grep -q -- --rind-strength-factor
+"$tool" bend --help > "$out/help"; grep -q -- --rind-strength-factor "$out/help"
 # a fine zone on a short coarse stalk: its particles are counted in the run's stalk line and its summary; with
 # the fcc packing it is refused naming the key
 "$tool" shear --length-mm 6 --particle-radius-mm 0.35 --packing random --fine-radius-mm 0.25 --fine-width-mm 1 \

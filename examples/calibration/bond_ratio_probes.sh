@@ -27,6 +27,9 @@ probes=(
   "tau_over_sigma_2|--tau-max 3.2e7"
 )
 
+# The study's bending figures are at 0.4 m/s, the bending protocol's speed when they were run (it is now 0.1 m/s;
+# docs/calibration/bond_ratio_study.md, "The bending test's loading rate").
+rate() { [ "$1" = bend ] && echo "--speed-mm-per-s 400" || true; }
 jobs_running() { jobs -rp | wc -l; }
 run() {  # test name options...
   local test="$1" name="$2"; shift 2
@@ -34,7 +37,7 @@ run() {  # test name options...
   [ -f "$dir/summary.json" ] && return 0
   while [ "$(jobs_running)" -ge 2 ]; do sleep 2; done
   echo "running $test $name $*"
-  ("$bin" "$test" --threads 1 --seed 1 --out "$dir" "$@" > "$dir.log" 2>&1 || echo "FAILED: $dir.log") &
+  ("$bin" "$test" --threads 1 --seed 1 $(rate "$test") --out "$dir" "$@" > "$dir.log" 2>&1 || echo "FAILED: $dir.log") &
 }
 for p in "${probes[@]}"; do
   name="${p%%|*}"; opts="${p#*|}"

@@ -17,6 +17,9 @@ bin="$here/build/stalklab"
 out="${1:-$here/out/fine_zone}"
 mkdir -p "$out"
 
+# The study's bending figures are at 0.4 m/s, the bending protocol's speed when they were run (it is now 0.1 m/s;
+# docs/calibration/bond_ratio_study.md, "The bending test's loading rate").
+rate() { [ "$1" = bend ] && echo "--speed-mm-per-s 400" || true; }
 jobs_running() { jobs -rp | wc -l; }
 run() {  # test r_fine width transition seed
   local test="$1" r="$2" w="$3" t="$4" seed="$5"
@@ -26,7 +29,7 @@ run() {  # test r_fine width transition seed
   [ -f "$dir/summary.json" ] && return 0
   while [ "$(jobs_running)" -ge 2 ]; do sleep 2; done
   echo "running $name"
-  ("$bin" "$test" --threads 1 --seed "$seed" --fine-radius-mm "$r" --fine-width-mm "$w" \
+  ("$bin" "$test" --threads 1 --seed "$seed" $(rate "$test") --fine-radius-mm "$r" --fine-width-mm "$w" \
       --fine-transition-mm "$t" --out "$dir" > "$dir.log" 2>&1 || echo "FAILED: $dir.log") &
 }
 run shear 0.12 4 1.5 1; run bend 0.12 4 1.5 1                           # graded zones

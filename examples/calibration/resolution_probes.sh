@@ -21,6 +21,9 @@ out="${1:-$here/out/resolution}"
 mkdir -p "$out"
 
 kn=3.283132236e11 kt=9.05793592e10  # the default stalk file's set (calibration/stalk.toml) at r = 0.2 mm
+# The study's bending figures are at 0.4 m/s, the bending protocol's speed when they were run (it is now 0.1 m/s;
+# docs/calibration/bond_ratio_study.md, "The bending test's loading rate").
+rate() { [ "$1" = bend ] && echo "--speed-mm-per-s 400" || true; }
 jobs_running() { jobs -rp | wc -l; }
 run() {  # test r seed
   local test="$1" r="$2" seed="$3"
@@ -31,7 +34,7 @@ run() {  # test r seed
   local args=(--particle-radius-mm "$r" --bond-radius-mm "$(python3 -c "print(round(0.9 * $r, 6))")"
               --kn "$(python3 -c "print($kn * $s)")" --kt "$(python3 -c "print($kt * $s)")")
   echo "running $test r=$r mm seed $seed ${args[*]}"
-  ("$bin" "$test" --threads 1 --seed "$seed" --out "$dir" "${args[@]}" > "$dir.log" 2>&1 || echo "FAILED: $dir.log") &
+  ("$bin" "$test" --threads 1 --seed "$seed" $(rate "$test") --out "$dir" "${args[@]}" > "$dir.log" 2>&1 || echo "FAILED: $dir.log") &
 }
 # the slow ones first, so that the small ones fill the other core
 for seed in 1 2 3; do run shear 0.15 "$seed"; done

@@ -35,6 +35,8 @@ TEST(BendTest, ShortStalkGivesAConsistentSummary) {
   // eq. (9) of the paper
   EXPECT_DOUBLE_EQ(r.sigma_c, 8.0 * r.f_max * spec.rig.span / (dem::kPi * std::pow(spec.stalk.diameter, 3)));
   EXPECT_NEAR(r.curve.back().deflection, spec.stroke, 0.01 * spec.stroke);
+  EXPECT_FALSE(r.stopped_at_failure);  // nothing failed: the whole stroke
+  EXPECT_DOUBLE_EQ(r.travel_end, r.curve.back().deflection);
   // The force grows with deflection in the elastic range.
   EXPECT_GT(r.curve.back().force, r.curve[r.curve.size() / 2].force);
   EXPECT_LT(r.kinetic_to_work_max, 1.0);
@@ -43,6 +45,45 @@ TEST(BendTest, ShortStalkGivesAConsistentSummary) {
                           "kinetic_to_work_max", "broken_bonds", "probe_speed_m_per_s", "density_scale"})
     EXPECT_TRUE(j.contains(key)) << key;
   EXPECT_EQ(j["particles"].get<int>(), r.particles);
+}
+
+// A stalk that fails ends its run once the force has stayed below half its peak for stop_after_failure of travel,
+// and that run is the full-stroke run up to there: the same curve samples, the same peak. On this stalk the
+// folded halves never carry the intact stalk's peak again, so the whole stroke gives the same F_max.
+TEST(BendTest, StopAfterFailureKeepsTheFullStrokePeak) {
+  BendSpec spec = small_spec();
+  spec.stalk.particle_radius = 0.3e-3;
+  spec.stalk.bond.radius = 0.27e-3;
+  spec.stalk.bond.tensile_strength = 4e6;
+  spec.stalk.bond.shear_strength = 1e6;
+  spec.stroke = 1e-3;
+  spec.curve_points = 100;
+  spec.stop_after_failure = 0.2e-3;
+  const BendResult stopped = run_bend(spec);
+  spec.stop_after_failure = -1.0;
+  const BendResult full = run_bend(spec);
+  ASSERT_GT(full.broken_bonds, 10) << "the stalk must fail for this test to mean anything";
+  EXPECT_FALSE(full.stopped_at_failure);
+  EXPECT_TRUE(stopped.stopped_at_failure);
+  std::printf("peak %.3f N at %.3f mm; stopped at %.3f mm of %.1f mm\n", full.f_max, full.deflection_at_f_max * 1e3,
+              stopped.travel_end * 1e3, spec.stroke * 1e3);
+  EXPECT_LT(stopped.travel_end, 0.8 * spec.stroke);
+  EXPECT_GE(stopped.travel_end, stopped.deflection_at_f_max + 0.2e-3);
+  EXPECT_LT(stopped.steps, full.steps);
+  EXPECT_EQ(stopped.f_max, full.f_max);
+  EXPECT_EQ(stopped.deflection_at_f_max, full.deflection_at_f_max);
+  ASSERT_LE(stopped.curve.size(), full.curve.size());
+  for (std::size_t i = 0; i < stopped.curve.size(); ++i) ASSERT_EQ(stopped.curve[i].force, full.curve[i].force) << i;
+  // Every sample over the last 0.2 mm is below half the peak; bonds had broken.
+  for (const CurvePoint& p : stopped.curve) {
+    if (p.deflection > stopped.travel_end - 0.2e-3 + 1e-12) {
+      EXPECT_LT(p.force, 0.5 * stopped.f_max) << p.deflection;
+    }
+  }
+  const nlohmann::json j = stopped.summary(spec);
+  EXPECT_TRUE(j["stopped_at_failure"].get<bool>());
+  EXPECT_DOUBLE_EQ(j["travel_end_m"].get<double>(), stopped.travel_end);
+  EXPECT_TRUE(full.summary(spec)["stop_after_failure_m"].is_null());
 }
 
 // The elastic slope of the small-deflection curve matches a simply supported Euler–Bernoulli beam within the
@@ -106,6 +147,14 @@ TEST(BendTest, BadSpecNamesTheKey) {
     FAIL();
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("bend.probe_speed"), std::string::npos) << e.what();
+  }
+  s = small_spec();
+  s.stop_after_failure = 0.0;
+  try {
+    run_bend(s);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("bend.stop_after_failure"), std::string::npos) << e.what();
   }
 }
 

@@ -47,6 +47,7 @@ TEST(Crosscheck, PointsComeFromThePapersTables) {
   EXPECT_DOUBLE_EQ(spec.stalk.bond.normal_stiffness, 9e11);
   EXPECT_DOUBLE_EQ(spec.stalk.particle_radius, s.particle_radius);
   EXPECT_FALSE(spec.bond_torque_feedback);
+  EXPECT_DOUBLE_EQ(spec.probe_speed, s.bend_probe_speed);
   EXPECT_DOUBLE_EQ(crosscheck_shear_spec(s9, s, true).blade_speed, s.shear_blade_speed);
 }
 
