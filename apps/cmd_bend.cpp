@@ -66,9 +66,8 @@ int run_bend_command(const BendOptions& opt) {
     half.probe_speed = 0.5 * spec.probe_speed;
     const lab::BendResult h = run_one(half, "rate check (half speed)");
     const double change = (h.f_max - r.f_max) / r.f_max;
-    // Where F_max is linear in the speed (a failing stalk below 0.2 m/s: BendSpec::probe_speed), the two runs give
-    // its zero-speed limit: F(v/2) - (F(v) - F(v/2)).
-    const double f0 = 2.0 * h.f_max - r.f_max, s0 = 2.0 * h.sigma_c - r.sigma_c;
+    const double f0 = lab::linear_zero_speed_limit(r.f_max, h.f_max);
+    const double s0 = lab::linear_zero_speed_limit(r.sigma_c, h.sigma_c);
     std::printf("rate check: F_max %.3f N at %.3f m/s vs %.3f N at %.3f m/s: change %+.2f %%\n", h.f_max,
                 half.probe_speed, r.f_max, spec.probe_speed, 100.0 * change);
     std::printf("            linear in the speed, the zero-speed limit would be F_max %.3f N, sigma_c %.3f MPa "

@@ -443,8 +443,8 @@ SettingResult calibrate_setting(const CalibrateOptions& opt, bool feedback, cons
       char b[200];
       std::snprintf(b, sizeof b, " %s %+.2f %%;", lab::to_string(req[i].test), 100 * ch);
       md << b;
-      if (req[i].test == CalibTest::kBending) {  // linear in the speed below 0.2 m/s (lab::BendSpec::probe_speed)
-        const double zero = 2.0 * res[i].value - fast[i].value;
+      if (req[i].test == CalibTest::kBending) {
+        const double zero = lab::linear_zero_speed_limit(fast[i].value, res[i].value);
         rc["linear_zero_speed"] = zero;
         std::printf("[%s] bending, linear in the speed: %.4g MPa at zero speed (%+.2f %% from seed 1 at full "
                     "speed)\n", tag.c_str(), zero * 1e-6, 100 * (zero / fast[i].value - 1.0));

@@ -51,6 +51,11 @@ struct BendSpec {
   void validate() const;          // throws std::invalid_argument naming the key
 };
 
+// The zero-speed limit of a figure that is linear in the loading speed, from runs at v and v/2 (Richardson
+// extrapolation of first order): f(v/2) - (f(v) - f(v/2)). Bending of a failing stalk is linear below 0.2 m/s
+// (BendSpec::probe_speed); --check-rate and calibrate's rate check report it.
+inline double linear_zero_speed_limit(double at_v, double at_half_v) { return 2.0 * at_half_v - at_v; }
+
 struct CurvePoint {
   double deflection = 0.0;        // probe travel [m]
   double force = 0.0;             // probe reaction, upward [N]

@@ -139,6 +139,14 @@ TEST(BendTest, MeshRigAgreesWithTheAnalyticRig) {
   EXPECT_EQ(mesh.summary(spec)["rig_geometry"], "mesh");
 }
 
+// The first-order Richardson extrapolation is exact for a figure linear in the speed, and leaves a quadratic
+// term's quarter: f = a + b v + c v^2 gives a - c v^2 / 2.
+TEST(BendTest, LinearZeroSpeedLimitIsExactForALinearLaw) {
+  const double a = 3.41e6, b = 1.5e7, c = 4e7, v = 0.1;
+  EXPECT_NEAR(linear_zero_speed_limit(a + b * v, a + b * v / 2), a, 1e-9 * a);
+  EXPECT_NEAR(linear_zero_speed_limit(a + c * v * v, a + c * v * v / 4), a - c * v * v / 2, 1e-9 * a);
+}
+
 TEST(BendTest, BadSpecNamesTheKey) {
   BendSpec s = small_spec();
   s.probe_speed = -1;
