@@ -17,6 +17,9 @@ struct RunProtocolSettings {
   double probe_speed = lab::BendSpec{}.probe_speed;   // [m/s] bending
   double blade_speed = lab::ShearSpec{}.blade_speed;  // [m/s] shear
   std::string stalk_file;                             // --stalk for the runs (the other stalk fields); empty: default
+  // Bending responses are the linear zero-speed limit (lab::linear_zero_speed_limit) of a run at probe_speed and
+  // one at half of it, run in the same batch; the summary keeps both.
+  bool bending_zero_speed = false;
 };
 
 // Runs each request as `stalklab bend|shear --out RUNS/<test>_s<seed>_<key> --threads 1 ...`, `jobs` at a time;

@@ -61,11 +61,26 @@ std::vector<std::string> run_args(const lab::RunRequest& q, const dem::StalkSpec
 
 lab::Executor make_process_executor(const fs::path& runs_dir, const dem::StalkSpec& stalk, const RunProtocolSettings& ps,
                                     int jobs) {
+  RunProtocolSettings half = ps;
+  half.probe_speed *= 0.5;
   return [=](const std::vector<lab::RunRequest>& req) {
     std::vector<PoolJob> pj;
-    for (const lab::RunRequest& q : req) {
-      PoolJob j;
-      j.args = run_args(q, stalk, ps);
+    std::vector<const lab::RunRequest*> pq;             // the request of each job
+    std::vector<std::size_t> slow_job(req.size(), 0);  // index of a request's half-speed job; 0: none
+    auto add = [&](const lab::RunRequest& q, const RunProtocolSettings& settings) {
+      pq.push_back(&q);
+      pj.emplace_back();
+      pj.back().args = run_args(q, stalk, settings);
+    };
+    for (const lab::RunRequest& q : req) add(q, ps);
+    for (std::size_t k = 0; k < req.size() && ps.bending_zero_speed; ++k)
+      if (req[k].test == lab::CalibTest::kBending) {
+        slow_job[k] = pj.size();
+        add(req[k], half);
+      }
+    for (std::size_t n = 0; n < pj.size(); ++n) {
+      const lab::RunRequest& q = *pq[n];
+      PoolJob& j = pj[n];
       const std::string key = job_key(j.args);
       j.folder = runs_dir / (j.args[0] + "_s" + std::to_string(q.seed) + "_" + key.substr(0, 12));
       j.args.insert(j.args.begin() + 1, {"--out", j.folder.string()});
@@ -75,27 +90,42 @@ lab::Executor make_process_executor(const fs::path& runs_dir, const dem::StalkSp
                     static_cast<unsigned long long>(q.seed), q.bond.normal_stiffness, q.bond.shear_stiffness,
                     q.bond.radius * 1e3, q.bond.tensile_strength, q.bond.shear_strength);
       j.label = label;
-      pj.push_back(j);
+      if (n >= req.size()) j.label += " (half speed)";
     }
     PoolOptions po;
     po.jobs = jobs;
     const std::vector<PoolOutcome> out = run_pool(pj, po);
+    auto read = [&](std::size_t n, lab::RunResponse& r) {  // job n's response
+      if (!out[n].ok) {
+        r.error = out[n].error;
+        return;
+      }
+      try {
+        std::ifstream in(pj[n].done_file);
+        r.summary = nlohmann::json::parse(in);
+        r.value = r.summary.at(pq[n]->test == lab::CalibTest::kBending ? "sigma_c_Pa" : "F_max_N").get<double>();
+        r.ok = std::isfinite(r.value);
+        if (!r.ok) r.error = "non-finite response in " + pj[n].done_file.string();
+      } catch (const std::exception& e) {
+        r.error = pj[n].done_file.string() + ": " + e.what();
+      }
+    };
     std::vector<lab::RunResponse> res(req.size());
     for (std::size_t i = 0; i < req.size(); ++i) {
       lab::RunResponse& r = res[i];
-      if (!out[i].ok) {
-        r.error = out[i].error;
+      read(i, r);
+      if (!r.ok || slow_job[i] == 0) continue;
+      lab::RunResponse slow;
+      read(slow_job[i], slow);
+      if (!slow.ok) {
+        r.ok = false;
+        r.error = "half-speed run: " + slow.error;
         continue;
       }
-      try {
-        std::ifstream in(pj[i].done_file);
-        r.summary = nlohmann::json::parse(in);
-        r.value = r.summary.at(req[i].test == lab::CalibTest::kBending ? "sigma_c_Pa" : "F_max_N").get<double>();
-        r.ok = std::isfinite(r.value);
-        if (!r.ok) r.error = "non-finite response in " + pj[i].done_file.string();
-      } catch (const std::exception& e) {
-        r.error = pj[i].done_file.string() + ": " + e.what();
-      }
+      r.summary["half_speed_sigma_c_Pa"] = slow.value;
+      r.summary["half_speed_run"] = pj[slow_job[i]].folder.string();
+      r.value = lab::linear_zero_speed_limit(r.value, slow.value);
+      r.summary["sigma_c_linear_zero_speed_Pa"] = r.value;
     }
     return res;
   };
@@ -443,7 +473,7 @@ SettingResult calibrate_setting(const CalibrateOptions& opt, bool feedback, cons
       char b[200];
       std::snprintf(b, sizeof b, " %s %+.2f %%;", lab::to_string(req[i].test), 100 * ch);
       md << b;
-      if (req[i].test == CalibTest::kBending) {
+      if (req[i].test == CalibTest::kBending && !ps.bending_zero_speed) {  // (with it, both are limits already)
         const double zero = lab::linear_zero_speed_limit(fast[i].value, res[i].value);
         rc["linear_zero_speed"] = zero;
         std::printf("[%s] bending, linear in the speed: %.4g MPa at zero speed (%+.2f %% from seed 1 at full "
@@ -500,10 +530,15 @@ int run_calibrate_command(const CalibrateOptions& opt) {
   nlohmann::json all;
   all["what"] = opt.what;
   all["start"] = start.source;
+  all["probe_speed_m_per_s"] = ps.probe_speed;
+  all["bending_zero_speed"] = ps.bending_zero_speed;
+  all["blade_speed_m_per_s"] = ps.blade_speed;
   std::ostringstream md;
   md << "# StalkLab calibration (" << opt.what << ")\n\nTargets: bending strength 6.75 MPa within 2 %, maximum shear "
         "force 8.62 N within 3 % (paper Table 1 and its shear tests). Bending at "
-     << ps.probe_speed << " m/s, shear at " << ps.blade_speed << " m/s. Start: " << start.source << ".\n\n";
+     << ps.probe_speed << " m/s"
+     << (ps.bending_zero_speed ? " and half of it, each bending response the linear zero-speed limit of the two" : "")
+     << ", shear at " << ps.blade_speed << " m/s. Start: " << start.source << ".\n\n";
   lab::StalkParameters result = start;
   bool passed = true;
   std::string verification_text;
@@ -613,6 +648,7 @@ int run_validate_command(const ValidateOptions& opt) {
   j["calibration_verified"] = p.provenance.count("verified") ? nlohmann::json(p.provenance.at("verified") == "yes")
                                                              : nlohmann::json(nullptr);
   j["probe_speed_m_per_s"] = ps.probe_speed;
+  j["bending_zero_speed"] = ps.bending_zero_speed;  // sigma_c: the linear limit of probe_speed and half of it
   j["blade_speed_m_per_s"] = ps.blade_speed;
   j["version"] = STALKLAB_VERSION;
   const std::string text = j.dump(1);

@@ -311,6 +311,10 @@ int main(int argc, char** argv) {
   cmd_cal->add_option("--verify-seeds", cal.verify_seeds, "packings of the verification runs")->capture_default_str()
       ->check(CLI::Range(2, 50));
   cmd_cal->add_flag("!--no-rate-check", cal.check_rate, "skip the half-speed rerun of the verification");
+  const char* zero_speed_help =
+      "each bending response is the linear zero-speed limit 2 sigma_c(v/2) - sigma_c(v) of runs at the probe speed "
+      "and half of it (three times the bending cost; README \"Three-point bending protocol\")";
+  cmd_cal->add_flag("--bending-zero-speed", cal.protocol.bending_zero_speed, zero_speed_help);
   cmd_cal->add_option("--levels-bending", cal.levels_bending,
                       "bending factor levels (CSV code,kn_N_per_m3,kt_N_per_m3,Rj_m; e.g. the paper's Table 3)")
       ->check(CLI::ExistingFile);
@@ -337,6 +341,7 @@ int main(int argc, char** argv) {
   cmd_val->add_option("--stalk", val.stalk_file, "stalk parameter file (default: the default stalk)")
       ->check(CLI::ExistingFile);
   cmd_val->add_flag("--json", val.json_only, "print only the JSON object on stdout");
+  cmd_val->add_flag("--bending-zero-speed", val.protocol.bending_zero_speed, zero_speed_help);
 
   // ---- render ----
   render::RenderRunOptions rr;

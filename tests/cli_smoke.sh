@@ -179,6 +179,23 @@ for key, test in (("sigma_c_Pa", "bending"), ("F_shear_max_N", "shear")):
     assert abs(m - v[key]) <= 1e-9 * abs(v[key]), (key, m, v[key])
 assert "direct" not in c and "bending_design" not in c and "shear_design" not in c, sorted(c)
 PY
+# validate --bending-zero-speed: seed 1's bending is 2 sigma_c(v/2) - sigma_c(v); the full-speed runs are reused
+# and only the half-speed bending run is new
+"$tool" validate --stalk "$out/coarse.toml" --seeds 1 -j 2 --bending-zero-speed --out "$out/val" --json \
+  > "$out/valz.json" 2> "$out/valz.err" || { cat "$out/valz.err"; exit 1; }
+[ "$(ls -d "$out"/val/runs/*/ | wc -l)" = 5 ] || { ls "$out/val/runs"; exit 1; }
+python3 - "$out/valz.json" "$out/val/runs" <<'PY'
+import glob, json, os, sys
+v = json.load(open(sys.argv[1]))
+assert v["bending_zero_speed"] is True, v
+runs = {}
+for f in glob.glob(os.path.join(sys.argv[2], "bend_s1_*", "summary.json")):
+    s = json.load(open(f))
+    runs[s["probe_speed_m_per_s"]] = s["sigma_c_Pa"]
+assert len(runs) == 2 and abs(max(runs) - 2 * min(runs)) < 1e-12, runs
+limit = 2 * runs[min(runs)] - runs[max(runs)]
+assert abs(v["sigma_c_Pa"] - limit) <= 1e-9 * abs(limit), (v["sigma_c_Pa"], runs)
+PY
 if "$tool" calibrate all --verify-only --direct-only --out "$out/calbad" > "$out/calbad.log" 2>&1; then
   echo "--verify-only with --direct-only accepted"; exit 1; fi
 grep -q -- "--verify-only and --direct-only exclude each other" "$out/calbad.log" || { cat "$out/calbad.log"; exit 1; }
