@@ -54,11 +54,11 @@ int run_bend_command(const BendOptions& opt) {
   std::printf("sigma_c = %.3f MPa = 8 F L3 / (pi D^3), L3 %.0f mm   (paper: 6.75 MPa)\n", r.sigma_c * 1e-6,
               spec.rig.span * 1e3);
   print_bonds(r.utilisation_at_f_max, r.broken_bonds, r.broken_by_mode);
+  std::printf("\n");  // ends print_bonds' line
   if (r.stopped_at_failure)
     std::printf("ended at %.2f mm of the %.1f mm stroke: the stalk had failed (the force stayed below half its peak "
                 "for %.1f mm; --full-stroke runs it all)\n",
                 r.travel_end * 1e3, spec.stroke * 1e3, spec.stop_after_failure * 1e3);
-  std::printf("\n");
 
   nlohmann::json summary = r.summary(spec);
   if (opt.check_rate) {
