@@ -28,10 +28,10 @@ struct BendSpec {
   // particles carry Cundall local damping; every run reports its kinetic-to-work ratio, and --check-rate reruns at
   // half the speed and states the change in F_max. A stalk that fails is rate-dependent well below the
   // kinetic/work bound: the committed set (r = 0.2 mm, seed 1) bends at 4.265, 3.713, 3.561 and 3.488 MPa at
-  // 0.4, 0.2, 0.1 and 0.05 m/s. Below 0.2 m/s that is linear in the speed (a viscous term, 1.5 MPa per m/s), so
-  // its zero-speed limit is 3.41 MPa (3.409 from 0.2 and 0.1 m/s, 3.415 from 0.1 and 0.05 m/s) and 0.1 m/s is
-  // 4.3 % above it (docs/calibration/bond_ratio_study.md, "The bending test's loading rate"); --check-rate
-  // prints the linear extrapolation.
+  // 0.4, 0.2, 0.1 and 0.05 m/s. Below 0.2 m/s that is linear in the speed, as a viscous term is (1.5 MPa per
+  // m/s), so its zero-speed limit is 3.41 MPa (3.409 from 0.2 and 0.1 m/s, 3.415 from 0.1 and 0.05 m/s) and
+  // 0.1 m/s is 4.3 % above it (docs/calibration/bond_ratio_study.md, "The bending test's loading rate");
+  // --check-rate prints the linear extrapolation.
   double probe_speed = 0.1;       // [m/s]
   double local_damping = 0.3;     // Cundall alpha
   double ramp = 0.2e-3;           // [m] probe travel over which its speed ramps up linearly from zero;
@@ -41,7 +41,7 @@ struct BendSpec {
   // The run ends once the stalk has failed: bonds have broken and the probe force has stayed below half its peak
   // over this much travel. The rest of the stroke only folds the broken stalk, so F_max and sigma_c are those of
   // the whole stroke unless the folded halves later carry more than the intact stalk did (the test
-  // `Bend.StopAfterFailureKeepsTheFullStrokePeak` checks a failing stalk against its full stroke). < 0: the whole
+  // `BendTest.StopAfterFailureKeepsTheFullStrokePeak` checks a failing stalk against its full stroke). < 0: the whole
   // stroke (`stalklab bend --full-stroke`).
   double stop_after_failure = 1e-3;  // [m]
   bool bond_torque_feedback = true;
