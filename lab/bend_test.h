@@ -30,8 +30,9 @@ struct BendSpec {
   // kinetic/work bound: the committed set (r = 0.2 mm, seed 1) bends at 4.265, 3.713, 3.561 and 3.488 MPa at
   // 0.4, 0.2, 0.1 and 0.05 m/s. Below 0.2 m/s that is linear in the speed, as a viscous term is (1.5 MPa per
   // m/s), so its zero-speed limit is 3.41 MPa (3.409 from 0.2 and 0.1 m/s, 3.415 from 0.1 and 0.05 m/s) and
-  // 0.1 m/s is 4.3 % above it (docs/calibration/bond_ratio_study.md, "The bending test's loading rate");
-  // --check-rate prints the linear extrapolation.
+  // 0.1 m/s is 4.3 % above it; seed 2 is less linear (4.080, 3.844, 3.794 MPa at 0.2, 0.1, 0.05 m/s: 0.1 m/s
+  // is 2.7 % above the limit from 0.1 and 0.05 m/s). docs/calibration/bond_ratio_study.md, "The bending test's
+  // loading rate"; --check-rate prints the linear extrapolation.
   double probe_speed = 0.1;       // [m/s]
   double local_damping = 0.3;     // Cundall alpha
   double ramp = 0.2e-3;           // [m] probe travel over which its speed ramps up linearly from zero;
