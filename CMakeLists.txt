@@ -9,7 +9,11 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
-option(STALKLAB_NATIVE       "Optimise for the build machine's CPU (-march=native)" ON)
+option(STALKLAB_NATIVE       "Optimise for a CPU (-march=STALKLAB_MARCH)" ON)
+# The instruction set also sets the bond kernel's width (dem/simd.h): native takes the build machine's; x86-64-v3
+# builds the AVX2 kernel on any newer CPU (to compare it with the AVX-512 one on the same machine), x86-64-v4 the
+# AVX-512 one.
+set(STALKLAB_MARCH "native" CACHE STRING "-march value when STALKLAB_NATIVE is on (native, x86-64-v3, x86-64-v4, ...)")
 option(STALKLAB_WITH_BULLET  "Mesh BVH through Bullet (double precision)" ON)
 option(STALKLAB_WITH_ASSIMP  "Mesh loading through assimp" ON)
 option(STALKLAB_WITH_OSMESA  "Headless rendering through OSMesa" ON)
@@ -46,7 +50,7 @@ target_compile_options(stalklab_options INTERFACE -Wall -Wextra -Wpedantic -Wsha
 target_compile_options(stalklab_options INTERFACE
   $<$<CXX_COMPILER_ID:GNU>:-Wno-uninitialized -Wno-maybe-uninitialized>)
 if(STALKLAB_NATIVE)
-  target_compile_options(stalklab_options INTERFACE $<$<CONFIG:Release,RelWithDebInfo>:-march=native>)
+  target_compile_options(stalklab_options INTERFACE $<$<CONFIG:Release,RelWithDebInfo>:-march=${STALKLAB_MARCH}>)
 endif()
 # -O3; FMA contraction (ISO C++ mode would turn it off) and no errno from sqrt: deterministic, faster.
 target_compile_options(stalklab_options INTERFACE $<$<CONFIG:Release,RelWithDebInfo>:-O3> -ffp-contract=fast -fno-math-errno -fno-trapping-math)

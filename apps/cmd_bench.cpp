@@ -33,9 +33,9 @@ int run_bench_engine_command(const BenchEngineOptions& opt) {
       std::printf("%s\n", r.to_json().c_str());
     } else {
       std::printf("particles %7d  bonds %7d  steps %6lld  threads %d  %.3e particle-steps/s  %6.0f B/particle  "
-                  "wall %.2f s  hash %016llx\n",
+                  "wall %.2f s  hash %016llx  %s\n",
                   r.particles, r.bonds, static_cast<long long>(r.steps), r.threads, r.particle_steps_per_s,
-                  r.bytes_per_particle, r.wall_s, static_cast<unsigned long long>(r.state_hash));
+                  r.bytes_per_particle, r.wall_s, static_cast<unsigned long long>(r.state_hash), r.kernel.c_str());
     }
     std::fflush(stdout);
   };

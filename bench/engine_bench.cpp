@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstdio>
 
+#include "dem/simd.h"
 #include "dem/simulation.h"
 #include "dem/stalk_builder.h"
 #include "lab/three_point_rig.h"
@@ -20,9 +21,9 @@ std::string EngineBenchResult::to_json() const {
   std::snprintf(buf, sizeof buf,
                 "{\"particles\": %d, \"bonds\": %d, \"steps\": %lld, \"threads\": %d, \"wall_s\": %.4f, "
                 "\"particle_steps_per_s\": %.4e, \"bytes_per_particle\": %.1f, \"neighbor_pairs\": %d, "
-                "\"state_hash\": \"%016llx\"}",
+                "\"state_hash\": \"%016llx\", \"kernel\": \"%s\"}",
                 particles, bonds, static_cast<long long>(steps), threads, wall_s, particle_steps_per_s,
-                bytes_per_particle, neighbor_pairs, static_cast<unsigned long long>(state_hash));
+                bytes_per_particle, neighbor_pairs, static_cast<unsigned long long>(state_hash), kernel.c_str());
   return buf;
 }
 
@@ -36,6 +37,7 @@ EngineBenchResult run_engine_bench(const EngineBenchSpec& spec) {
   dem::SimulationSettings set;
   set.dt = spec.dt;
   set.time_step.max_relative_speed = 0.05;
+  set.vector_kernels = spec.vector_kernels;
   dem::Simulation sim(stalk.model, set);
   lab::ThreePointRigSpec rig;
   rig.material = stalk.tool_material;
@@ -59,6 +61,9 @@ EngineBenchResult run_engine_bench(const EngineBenchSpec& spec) {
   r.wall_s = std::chrono::duration<double>(t1 - t0).count();
   r.particle_steps_per_s = static_cast<double>(r.particles) * static_cast<double>(r.steps) / r.wall_s;
   r.state_hash = sim.state_hash();
+  r.kernel = dem::simd::kHasVectorKernel && spec.vector_kernels
+                 ? std::string(dem::simd::kIsaName) + " x" + std::to_string(dem::simd::kLanes)
+                 : std::string("scalar");
   r.neighbor_pairs = sim.neighbors().n_pairs();
   const dem::Model& m = *stalk.model;
   const dem::State& st = sim.state();

@@ -16,6 +16,7 @@ struct EngineBenchSpec {
   std::int64_t warmup = 100;
   double dt = 1e-7;               // [s]
   int threads = 0;                // 0 = OpenMP default
+  bool vector_kernels = true;     // false: the scalar bond law for every bond (the reference path)
 };
 
 struct EngineBenchResult {
@@ -28,6 +29,7 @@ struct EngineBenchResult {
   double bytes_per_particle = 0.0;  // model + state + engine buffers / particles
   std::uint64_t state_hash = 0;
   int neighbor_pairs = 0;
+  std::string kernel;             // "AVX-512 x8", "AVX2 x4" or "scalar": the bond loop's path
   std::string to_json() const;
 };
 

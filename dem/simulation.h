@@ -28,8 +28,8 @@ struct SimulationSettings {
   double bond_damping_ratio = 0.0;    // viscous bond damping ratio zeta >= 0: c = 2 zeta sqrt(m* k) per bond dof
   bool bond_torque_feedback = true;   // false: bond moments are not applied to the particles (EDEM internal bond)
   double skin = 0.0;                  // [m] Verlet skin; 0 = 0.25 * smallest radius
-  // Use the AVX-512 bond kernel where it is compiled in (dem/bond_kernel_avx512.h); false: the scalar law for
-  // every bond (the reference the kernel is tested against; same physics to rounding).
+  // Use the vector bond kernel where the build has one (dem/bond_kernel.h: AVX-512 or AVX2); false: the scalar
+  // law for every bond (the reference the kernel is tested against; same physics to rounding).
   bool vector_kernels = true;
   void validate() const;
 };

@@ -1,4 +1,4 @@
-// The vector bond kernel (dem/bond_kernel_avx512.h) computes the same physics as the scalar law (evaluate_bond +
+// The vector bond kernel (dem/bond_kernel.h) computes the same physics as the scalar law (evaluate_bond +
 // the bonded pair's Hertz–Mindlin contact) to rounding, on a scene that exercises every lane path: two materials
 // and two bond populations (gathered, not broadcast, constants), about half of the bonded pairs overlapping,
 // Coulomb slip, rolling friction of both models, bond damping, torque feedback on and off, bonds already broken
@@ -10,7 +10,7 @@
 #include <cstdio>
 #include <random>
 
-#include "dem/bond_kernel_avx512.h"
+#include "dem/bond_kernel.h"
 #include "dem/simulation.h"
 #include "tests/dem/test_support.h"
 
@@ -86,15 +86,15 @@ void expect_close(const std::vector<Vec3>& a, const std::vector<Vec3>& b, double
 }
 
 TEST(BondKernel, VectorKernelMatchesTheScalarLaw) {
-#ifdef STALKLAB_AVX512_BOND_KERNEL
-  std::printf("AVX-512 bond kernel compiled in: comparing it with the scalar law\n");
-#else
-  std::printf("no AVX-512 bond kernel in this build: both runs use the scalar law\n");
-#endif
+  if (!simd::kHasVectorKernel)
+    GTEST_SKIP() << "this build has no vector bond kernel (" << simd::kLanes << " lanes of " << simd::kIsaName
+                 << "): nothing to compare with the scalar law";
+  std::printf("%s bond kernel (%d lanes) compiled in: comparing it with the scalar law\n", simd::kIsaName,
+              simd::kLanes);
   std::mt19937_64 rng(11);
   const auto model = jittered_lattice(rng);
   ASSERT_GT(model->n_bonds(), 300);
-  ASSERT_NE(model->n_bonds() % 8, 0) << "the scalar remainder should be covered too";
+  ASSERT_NE(model->n_bonds() % simd::kLanes, 0) << "the scalar remainder should be covered too";
   ASSERT_GT(model->bond_types.size(), 1u);
   const State start = loaded_state(*model, rng);
   int overlapping = 0;
@@ -127,7 +127,10 @@ TEST(BondKernel, VectorKernelMatchesTheScalarLaw) {
       EXPECT_EQ(vec.breaks()[e].mode, ref.breaks()[e].mode);
     }
     EXPECT_EQ(a.bond_broken, b.bond_broken);
-    const double rel = 1e-13;  // rounding (a few ulps), compounded over 20 steps
+    // Rounding, compounded over 20 steps. The bond force k_n A (d - d0) cancels: d - d0 is ~1e-3 d here, so one
+    // ulp of the centre distance d (5e-20 m of 0.4 mm; the kernel and the scalar law sum the dot product in
+    // another FMA order) is already ~1e-13 of the largest force (k_n A = 9e4 N/m, |F| ~ 0.05 N). A few ulps:
+    const double rel = 5e-13;
     expect_close(a.force, b.force, rel, "force");
     expect_close(a.torque, b.torque, rel, "torque");
     expect_close(a.velocity, b.velocity, rel, "velocity");
