@@ -60,8 +60,13 @@ BondConstants make_bond_constants(double kn, double kt, double radius, double si
 
 double Model::total_mass_unscaled() const {
   double m = 0.0;
+  for (std::size_t i = 0; i < mass.size(); ++i) m += mass[i] / mass_scale[i];
+  return m;
+}
+double Model::total_mass() const {
+  double m = 0.0;
   for (double v : mass) m += v;
-  return m / density_scale;
+  return m;
 }
 double Model::max_radius() const { return radius.empty() ? 0.0 : *std::max_element(radius.begin(), radius.end()); }
 double Model::min_radius() const { return radius.empty() ? 0.0 : *std::min_element(radius.begin(), radius.end()); }
@@ -92,6 +97,7 @@ ParticleIndex ModelBuilder::add_particle(const Vec3& position, double radius, Ma
   material_.push_back(material);
   group_.push_back(group);
   bond_scale_.push_back(1.0);
+  mass_scale_.push_back(1.0);
   return static_cast<ParticleIndex>(radius_.size() - 1);
 }
 
@@ -133,6 +139,13 @@ void ModelBuilder::bond_direction(MaterialIndex material, const Vec3& axis, doub
   if (!(max_angle > 0.0 && max_angle < 0.5 * kPi))
     throw std::invalid_argument("bond_direction: max_angle must lie in (0, pi/2) rad");
   bond_rules_.push_back({material, group, (1.0 / len) * axis, std::cos(max_angle), params});
+}
+
+void ModelBuilder::set_mass_scale(ParticleIndex i, double factor) {
+  if (i < 0 || i >= n_particles())
+    throw std::invalid_argument("set_mass_scale: particle " + std::to_string(i) + " does not exist");
+  if (!(factor >= 1.0 && factor <= 1e6)) throw std::invalid_argument("set_mass_scale: factor must lie in [1, 1e6]");
+  mass_scale_[static_cast<std::size_t>(i)] = factor;
 }
 
 void ModelBuilder::set_density_scale(double s) {
@@ -188,12 +201,14 @@ std::shared_ptr<const Model> ModelBuilder::build() const {
   m.group = group_;
   m.initial_position = position_;
   m.mass.resize(n);
+  m.mass_scale.resize(n);
   m.inv_mass.resize(n);
   m.inertia.resize(n);
   m.inv_inertia.resize(n);
   for (int i = 0; i < n; ++i) {
     const double r = radius_[i];
-    const double mass = density_scale_ * materials_[material_[i]].density * (4.0 / 3.0) * kPi * r * r * r;
+    m.mass_scale[i] = density_scale_ * mass_scale_[i];
+    const double mass = m.mass_scale[i] * materials_[material_[i]].density * (4.0 / 3.0) * kPi * r * r * r;
     m.mass[i] = mass;
     m.inv_mass[i] = 1.0 / mass;
     m.inertia[i] = kSphereInertiaFactor * mass * r * r;

@@ -40,7 +40,8 @@ struct ParticleGroup {
 struct Model {
   // ---- particles (n_particles) ----
   std::vector<double> radius;            // [m]
-  std::vector<double> mass;              // [kg] (density scaling included)
+  std::vector<double> mass;              // [kg] (mass scaling included: mass_scale times the real mass)
+  std::vector<double> mass_scale;        // [-] >= 1: density_scale times the particle's own (selective) factor
   std::vector<double> inv_mass;          // [1/kg]
   std::vector<double> inertia;           // [kg m^2] sphere: 2/5 m r^2 (density scaling included)
   std::vector<double> inv_inertia;       // [1/(kg m^2)]
@@ -78,7 +79,8 @@ struct Model {
     return pair[static_cast<std::size_t>(a) * materials.size() + static_cast<std::size_t>(b)];
   }
   const BondConstants& bond_constants(BondIndex b) const { return bond_types[bond_type[b]]; }
-  double total_mass_unscaled() const;               // [kg] without density scaling
+  double total_mass_unscaled() const;               // [kg] without mass scaling
+  double total_mass() const;                        // [kg] with mass scaling (what the dynamics feels)
   double max_radius() const;
   double min_radius() const;
 };
@@ -112,6 +114,10 @@ class ModelBuilder {
   void bond_direction(MaterialIndex material, const Vec3& axis, double max_angle, const BondParams& params,
                       int group = -1);
   void set_density_scale(double s);
+  // Selective mass scaling (as explicit FE codes scale small elements for quasi-static runs): particle i's
+  // density times `factor` (>= 1) on top of the model's density_scale. Its weight stays the real one (gravity acts
+  // on the unscaled mass). Call after add_particle.
+  void set_mass_scale(ParticleIndex i, double factor);
   int n_particles() const { return static_cast<int>(radius_.size()); }
   const std::vector<Vec3>& positions() const { return position_; }
   std::shared_ptr<const Model> build() const;   // throws std::invalid_argument on bad input
@@ -125,6 +131,7 @@ class ModelBuilder {
   std::vector<MaterialIndex> material_;
   std::vector<std::uint16_t> group_;
   std::vector<double> bond_scale_;
+  std::vector<double> mass_scale_;
   std::vector<std::pair<MaterialIndex, BondParams>> bonded_;
   struct BondRule {
     MaterialIndex material;

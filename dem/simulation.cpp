@@ -5,7 +5,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "dem/bond_kernel_avx512.h"
+#include "dem/bond_kernel.h"
 #include "dem/bond_law.h"
 #include "dem/hertz_mindlin.h"
 
@@ -317,19 +317,17 @@ void Simulation::compute_forces(double dt) {
   // ---- bonds: one slot per bond ----
   int new_breaks = 0;
   int first_scalar = 0;  // bonds before it were done by the vector kernel
-#ifdef STALKLAB_AVX512_BOND_KERNEL
-  if (settings_.vector_kernels) {
-    const avx512::BondSlots slots{bond_force_.data(), bond_torque_.data(), bond_contact_history_.data(),
-                                  bond_mode_.data(), bond_point_.data(), damped_bonds ? damp_.data() : nullptr};
+  if (simd::kHasVectorKernel && settings_.vector_kernels) {
+    const simd::BondSlots slots{bond_force_.data(), bond_torque_.data(), bond_contact_history_.data(),
+                                bond_mode_.data(), bond_point_.data(), damped_bonds ? damp_.data() : nullptr};
     auto rolling = [&](int b, const Vec3& nrm, double li, double lj, double f_n, Vec3& torque_i, Vec3& torque_j) {
       const int i = m.bond_i[b], j = m.bond_j[b];
       add_rolling_torques(m, s, i, j, m.coefficients(m.material[i], m.material[j]), nrm, li, lj, m.bond_r_eff[b],
                           f_n, dt, torque_i, torque_j);
     };
-    new_breaks += avx512::bond_blocks(m, s, slots, dt, feedback, rolling);
-    first_scalar = nb - nb % avx512::kLanes;
+    new_breaks += simd::bond_blocks(m, s, slots, dt, feedback, rolling);
+    first_scalar = nb - nb % simd::kLanes;
   }
-#endif
 #pragma omp parallel for schedule(static) reduction(+ : new_breaks) if (nb - first_scalar >= kParallelMin)
   for (int b = first_scalar; b < nb; ++b) {
     const int i = m.bond_i[b], j = m.bond_j[b];
@@ -388,10 +386,10 @@ void Simulation::compute_forces(double dt) {
   const int* p_off = neighbors_.offsets.data();
   const int* p_inc = neighbors_.incidence.data();
   const Vec3 g = settings_.gravity;
-  const double inv_scale = 1.0 / m.density_scale;
+  const double* mass_scale = m.mass_scale.data();
 #pragma omp parallel for schedule(static) if (n >= kParallelMin)
   for (int i = 0; i < n; ++i) {
-    Vec3 f = s.external_force[i] + (m.mass[i] * inv_scale) * g;
+    Vec3 f = s.external_force[i] + (m.mass[i] / mass_scale[i]) * g;
     Vec3 t;
     // Incidence entries are slot * 2 + role (0: the particle is i, 1: it is j): the force enters with the sign
     // -1 / +1 and the torque slot is the entry itself. Branch-free.

@@ -167,6 +167,10 @@ void StalkSpec::validate() const {
     fail("contact_radius_scale", contact_radius_scale, "0 (packing default) or 1 <= scale < 2");
   if (rind_thickness < 0.0) fail("rind_thickness", rind_thickness, ">= 0 m");
   if (!(density_scale >= 1.0)) fail("density_scale", density_scale, ">= 1");
+  if (!(fine_mass_scaling >= 0.0 && fine_mass_scaling <= 1.0))
+    fail("fine_mass_scaling", fine_mass_scaling, "0 (none) to 1 (the zone's time step equals the coarse body's)");
+  if (fine_mass_scaling > 0.0 && fine_radius == 0.0)
+    fail("fine_mass_scaling", fine_mass_scaling, "0 without a fine zone (it scales the fine zone's particles)");
   if (fine_radius != 0.0) {
     if (!(fine_radius > 0.0 && fine_radius < particle_radius))
       fail("fine_radius", fine_radius, "0 (no fine zone) or 0 < fine_radius < particle_radius");
@@ -221,6 +225,11 @@ std::string StalkStats::describe() const {
   std::string out = buf;
   if (fine_particles > 0)
     out += ", " + std::to_string(fine_particles) + " of them in the fine zone";
+  if (scaled_mass > model_mass * (1.0 + 1e-12)) {
+    std::snprintf(buf, sizeof buf, "; mass scaling: %.3f g scaled (x%.2f overall, up to x%.2f per particle)",
+                  scaled_mass * 1e3, scaled_mass / model_mass, max_mass_factor);
+    out += buf;
+  }
   return out;
 }
 
@@ -258,6 +267,9 @@ StalkModel build_stalk(const StalkSpec& spec) {
     if (!scale.empty() && scale[i] != 1.0) {
       b.set_bond_scale(k, scale[i]);
       ++out.stats.fine_particles;
+      const double factor = spec.fine_mass_factor(scale[i]);
+      if (factor != 1.0) b.set_mass_scale(k, factor);
+      out.stats.max_mass_factor = std::max(out.stats.max_mass_factor, factor);
     }
   }
   BondParams bond = spec.bond;
@@ -291,6 +303,7 @@ StalkModel build_stalk(const StalkSpec& spec) {
   const double cyl = kPi * R * R * spec.length;
   st.solid_fraction = vol / cyl;
   st.model_mass = m.total_mass_unscaled();
+  st.scaled_mass = m.total_mass();
   st.real_mass = spec.material.density * cyl;
   return out;
 }

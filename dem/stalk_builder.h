@@ -59,6 +59,16 @@ struct StalkSpec {
   double fine_width = 4e-3;              // [m], in (0, length]
   double fine_transition = 1.5e-3;       // [m] grading on each side, >= 0 (0: a sharp change)
   double fine_centre = -1.0;             // [m], negative = length / 2
+  // Selective mass scaling of the fine zone, as a fraction f in [0, 1] of the full scaling: a particle of bond
+  // scale lambda (its mean radius over particle_radius) gets its density times 1 + f (1/lambda^2 - 1). At f = 1
+  // the zone's Rayleigh and bond time steps (both ~ r sqrt(rho)) equal the coarse body's, so the run's step is
+  // the coarse one instead of lambda times it. Legitimate only where the run stays quasi-static (DESIGN.md):
+  // every protocol reports it, and --check-mass-scaling reruns with f / 2 and states the change in F_max.
+  double fine_mass_scaling = 0.0;
+  // Density factor of a particle of bond scale lambda (1 outside the fine zone).
+  double fine_mass_factor(double lambda) const {
+    return lambda < 1.0 ? 1.0 + fine_mass_scaling * (1.0 / (lambda * lambda) - 1.0) : 1.0;
+  }
   bool has_fine_zone() const { return fine_radius > 0.0; }
   double fine_zone_centre() const { return fine_centre < 0.0 ? 0.5 * length : fine_centre; }
   double density_scale = 1.0;            // mass scaling (>= 1), reported by every protocol that uses it
@@ -97,6 +107,8 @@ struct StalkStats {
   double mean_coordination = 0.0;        // 2 bonds / particles
   double solid_fraction = 0.0;           // particle volume / cylinder volume
   double model_mass = 0.0;               // [kg] unscaled
+  double scaled_mass = 0.0;              // [kg] with mass scaling (density_scale, fine_mass_scaling)
+  double max_mass_factor = 1.0;          // largest particle density factor of the selective scaling [-]
   double real_mass = 0.0;                // [kg] rho pi D^2/4 L
   std::string describe() const;
 };

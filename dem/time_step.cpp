@@ -26,7 +26,7 @@ TimeStepReport critical_time_step(const Model& m, const std::vector<Wall>& walls
 
   for (int i = 0; i < n; ++i) {
     const Material& mat = m.materials[m.material[i]];
-    const double rho = mat.density * m.density_scale;
+    const double rho = mat.density * m.mass_scale[i];
     const double g = mat.youngs_modulus / (2.0 * (1.0 + mat.poisson_ratio));
     const double t = kPi * m.radius[i] * std::sqrt(rho / g) / (kRayleighNuSlope * mat.poisson_ratio + kRayleighOffset);
     r.rayleigh = std::min(r.rayleigh, policy.rayleigh_fraction * t);

@@ -112,11 +112,15 @@ StalkParameters parse_stalk_toml(std::string_view text, const std::string& sourc
   }
   if (const toml::table* t = table("fine_zone")) {
     TableReader r(*t, source_name, "fine_zone");
-    r.only({"particle_radius_mm", "width_mm", "transition_mm", "centre_mm"});
+    r.only({"particle_radius_mm", "width_mm", "transition_mm", "centre_mm", "mass_scaling"});
     r.number({"particle_radius_mm", 1e-3, "> 0 mm, below [stalk] particle_radius_mm", 0.0}, p.spec.fine_radius);
     r.number({"width_mm", 1e-3, "> 0 mm", 0.0}, p.spec.fine_width);
     r.number({"transition_mm", 1e-3, ">= 0 mm (0: a sharp change)", -1e-300}, p.spec.fine_transition);
     r.number({"centre_mm", 1e-3, ">= 0 mm (default: mid-length)", -1e-300}, p.spec.fine_centre);
+    r.number({"mass_scaling", 1.0, "0 (none) to 1 (the zone's time step equals the coarse body's)", -1e-300},
+             p.spec.fine_mass_scaling);
+    if (p.spec.fine_mass_scaling > 1.0)
+      r.fail("mass_scaling", "must lie in [0, 1] (1: the zone's time step equals the coarse body's)");
     if (!(p.spec.fine_radius < p.spec.particle_radius))
       r.fail("particle_radius_mm", "must be below [stalk] particle_radius_mm = " + full(p.spec.particle_radius * 1e3));
     if (p.spec.packing != dem::Packing::kRandomDense)
@@ -196,6 +200,7 @@ std::string to_stalk_toml(const StalkParameters& p, const std::string& header_co
        << "width_mm = " << full(s.fine_width * 1e3) << "\n"
        << "transition_mm = " << full(s.fine_transition * 1e3) << "\n";
     if (s.fine_centre >= 0.0) os << "centre_mm = " << full(s.fine_centre * 1e3) << "\n";
+    if (s.fine_mass_scaling > 0.0) os << "mass_scaling = " << full(s.fine_mass_scaling) << "\n";
   }
   os << "\n[bond]  # bond torque feedback on\n";
   write_bond(os, s.bond);

@@ -457,6 +457,73 @@ TEST(StalkBuilder, GradedFineZoneHasNoWeakPlaneAndEveryBondKeepsTheModulus) {
   EXPECT_LT(s_zone / s_coarse, 0.9);  // the check above can tell the two apart
 }
 
+// Selective mass scaling of the fine zone (StalkSpec::fine_mass_scaling f): a particle of bond scale lambda gets
+// its density times 1 + f (1/lambda^2 - 1), exactly; its weight stays the real one. The Rayleigh step
+// pi r sqrt(rho/G) / (0.1631 nu + 0.8766) and the bond step sqrt(m / k_n A) both go like r sqrt(rho) at the zone's
+// modulus-keeping bonds (k_n A ~ lambda), so at f = 1 the zoned stalk's step is the uniform coarse stalk's (the
+// Rayleigh term: exactly, for the smallest particle; the bond term: within the packing's spread), and at f = 0 it
+// is about lambda times it.
+TEST(StalkBuilder, FineZoneMassScalingRestoresTheCoarseTimeStep) {
+  StalkSpec uniform = zoned_stalk(6e-3, 2e-3, 0.0);
+  uniform.fine_radius = 0.0;
+  StalkSpec zoned = zoned_stalk(6e-3, 2e-3, 0.0);  // lambda = 0.6, a sharp zone
+  const double lambda = zoned.fine_radius / zoned.particle_radius;
+  const StalkModel plain = build_stalk(zoned);
+  zoned.fine_mass_scaling = 1.0;
+  const StalkModel full = build_stalk(zoned);
+  zoned.fine_mass_scaling = 0.5;
+  const StalkModel half = build_stalk(zoned);
+  const Model& m0 = *plain.model;
+  const Model& m1 = *full.model;
+  const Model& mh = *half.model;
+  ASSERT_EQ(m0.n_particles(), m1.n_particles());
+  for (int i = 0; i < m0.n_particles(); ++i) {
+    const bool fine = m0.radius[i] < 0.15e-3;
+    const double f1 = fine ? 1.0 / (lambda * lambda) : 1.0, fh = fine ? 1.0 + 0.5 * (f1 - 1.0) : 1.0;
+    ASSERT_NEAR(m1.mass[i] / m0.mass[i], f1, 1e-12 * f1) << i;
+    ASSERT_NEAR(mh.mass[i] / m0.mass[i], fh, 1e-12 * fh) << i;
+    ASSERT_NEAR(m1.inertia[i] / m0.inertia[i], f1, 1e-12 * f1) << i;
+  }
+  EXPECT_NEAR(full.stats.max_mass_factor, 1.0 / (lambda * lambda), 1e-12);
+  EXPECT_NEAR(full.stats.model_mass, plain.stats.model_mass, 1e-12 * plain.stats.model_mass);
+  EXPECT_GT(full.stats.scaled_mass, 1.5 * plain.stats.model_mass);
+  EXPECT_NE(full.stats.describe().find("mass scaling"), std::string::npos);
+
+  const TimeStepReport coarse = critical_time_step(*build_stalk(uniform).model, {}, TimeStepPolicy{});
+  const TimeStepReport t0 = critical_time_step(m0, {}, TimeStepPolicy{});
+  const TimeStepReport t1 = critical_time_step(m1, {}, TimeStepPolicy{});
+  std::printf("time step: uniform coarse %.3e s, zoned %.3e s, zoned with full mass scaling %.3e s (%s)\n",
+              coarse.limit, t0.limit, t1.limit, t1.limiting.c_str());
+  // The smallest particle of each packing sets the Rayleigh term: r (1 - spread) with the fine radius lambda r0.
+  EXPECT_NEAR(t0.rayleigh / coarse.rayleigh, lambda, 0.02 * lambda);
+  EXPECT_NEAR(t1.rayleigh / coarse.rayleigh, 1.0, 0.02);
+  EXPECT_LT(t0.limit / coarse.limit, 0.8);
+  EXPECT_NEAR(t1.limit / coarse.limit, 1.0, 0.15);
+
+  // Gravity acts on the real mass: the stalk's weight is unchanged by the scaling.
+  for (const Model* m : {&m0, &m1}) {
+    SimulationSettings set;
+    set.gravity = {0.0, 0.0, -9.81};
+    Simulation sim(m == &m0 ? plain.model : full.model, set);
+    sim.initialize();
+    double weight = 0.0;
+    for (int i = 0; i < m->n_particles(); ++i) weight += sim.state().force[i].z;  // bonds and contacts cancel
+    EXPECT_NEAR(weight, -9.81 * plain.stats.model_mass, 1e-9 * 9.81 * plain.stats.model_mass);
+  }
+
+  StalkSpec no_zone = uniform;
+  no_zone.fine_mass_scaling = 1.0;
+  EXPECT_THROW(build_stalk(no_zone), std::invalid_argument);
+  StalkSpec too_much = zoned;
+  too_much.fine_mass_scaling = 1.5;
+  try {
+    build_stalk(too_much);
+    ADD_FAILURE() << "accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("stalk.fine_mass_scaling"), std::string::npos) << e.what();
+  }
+}
+
 TEST(StalkBuilder, BadSpecNamesTheKey) {
   StalkSpec spec;
   spec.particle_radius = 5e-3;
