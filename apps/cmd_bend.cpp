@@ -21,10 +21,11 @@ void print_progress(double fraction, const lab::BendResult& r) {
 
 std::string curve_csv(const lab::BendResult& r) {
   std::ostringstream os;
-  os << "deflection_m,force_N,kinetic_J,probe_work_J,broken_bonds\n";
+  os << "deflection_m,force_N,kinetic_J,probe_work_J,broken_bonds,force_interval_mean_N\n";
   os.precision(9);
   for (const auto& p : r.curve)
-    os << p.deflection << ',' << p.force << ',' << p.kinetic << ',' << p.work << ',' << p.broken << '\n';
+    os << p.deflection << ',' << p.force << ',' << p.kinetic << ',' << p.work << ',' << p.broken << ','
+       << p.force_mean << '\n';
   return os.str();
 }
 
@@ -42,6 +43,11 @@ lab::BendResult run_one(const lab::BendSpec& spec, const char* label, const lab:
 int run_bend_command(const BendOptions& opt) {
   if (opt.threads > 0) omp_set_num_threads(opt.threads);
   const fs::path out = opt.out;
+  if (opt.check_mass_scaling && !(opt.spec.stalk.fine_mass_scaling > 0.0)) {
+    std::fprintf(stderr, "stalklab: error: --check-mass-scaling needs a fine zone with mass scaling "
+                         "(--fine-mass-scaling > 0, or [fine_zone] mass_scaling in the stalk file)\n");
+    return 2;
+  }
   ensure_directory(out);
   const lab::BendSpec& spec = opt.spec;
   print_stalk(spec.stalk, opt.stalk_source);
@@ -49,10 +55,14 @@ int run_bend_command(const BendOptions& opt) {
   const lab::BendResult r = run_one(spec, "three-point bending", frames.observer());
   frames.finish();
   print_run_stats(r.dt, r.time_step, static_cast<long long>(r.steps), r.threads, r.wall_s, r.kinetic_to_work_max);
-  std::printf("F_max   = %.3f N at %.2f mm deflection   (paper: mean 3.89 N over 20 stalks)\n", r.f_max,
-              r.deflection_at_f_max * 1e3);
+  std::printf("F_max   = %.3f N at %.2f mm deflection, %s peak   (paper: mean 3.89 N over 20 stalks)\n", r.f_max,
+              r.deflection_at_f_max * 1e3, spec.raw_peak ? "raw" : "filtered");
   std::printf("sigma_c = %.3f MPa = 8 F L3 / (pi D^3), L3 %.0f mm   (paper: 6.75 MPa)\n", r.sigma_c * 1e-6,
               spec.rig.span * 1e3);
+  std::printf("peaks: filtered %.3f N (%s), raw %.3f N (the largest single-step sample) at %.2f mm\n",
+              r.filtered.force,
+              lab::peak_filter_description(spec.peak_filter_window, spec.stroke, spec.curve_points).c_str(),
+              r.f_max_raw, r.deflection_at_f_max_raw * 1e3);
   print_bonds(r.utilisation_at_f_max, r.broken_bonds, r.broken_by_mode);
   std::printf("\n");  // ends print_bonds' line
   if (r.stopped_at_failure)
@@ -78,8 +88,16 @@ int run_bend_command(const BendOptions& opt) {
                              {"kinetic_to_work_max", h.kinetic_to_work_max},
                              {"F_max_relative_change", change},
                              {"F_max_linear_zero_speed_N", f0},
+                             {"F_max_raw_N", h.f_max_raw},
                              {"sigma_c_linear_zero_speed_Pa", s0},
                              {"wall_s", h.wall_s}};
+  }
+  if (opt.check_mass_scaling) {
+    lab::BendSpec half = spec;
+    half.stalk.fine_mass_scaling = 0.5 * spec.stalk.fine_mass_scaling;
+    const lab::BendResult h = run_one(half, "mass-scaling check (half the scaling)");
+    summary["mass_scaling_check"] = mass_scaling_check(spec.stalk.fine_mass_scaling, r.f_max, r.steps, r.wall_s,
+                                                       h.f_max, h.steps, h.wall_s, h.kinetic_to_work_max);
   }
   summary["version"] = STALKLAB_VERSION;
   summary["stalk_parameters"] = opt.stalk_source;

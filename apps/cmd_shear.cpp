@@ -16,11 +16,11 @@ namespace {
 
 std::string curve_csv(const lab::ShearResult& r) {
   std::ostringstream os;
-  os << "travel_m,force_N,kinetic_J,blade_work_J,broken_bonds,pieces\n";
+  os << "travel_m,force_N,kinetic_J,blade_work_J,broken_bonds,pieces,force_interval_mean_N\n";
   os.precision(9);
   for (const auto& p : r.curve)
     os << p.travel << ',' << p.force << ',' << p.kinetic << ',' << p.work << ',' << p.broken << ',' << p.pieces
-       << '\n';
+       << ',' << p.force_mean << '\n';
   return os.str();
 }
 
@@ -47,6 +47,11 @@ lab::ShearResult run_one(const lab::ShearSpec& spec, const char* label, const la
 int run_shear_command(const ShearOptions& opt) {
   if (opt.threads > 0) omp_set_num_threads(opt.threads);
   const fs::path out = opt.out;
+  if (opt.check_mass_scaling && !(opt.spec.stalk.fine_mass_scaling > 0.0)) {
+    std::fprintf(stderr, "stalklab: error: --check-mass-scaling needs a fine zone with mass scaling "
+                         "(--fine-mass-scaling > 0, or [fine_zone] mass_scaling in the stalk file)\n");
+    return 2;
+  }
   ensure_directory(out);
   const lab::ShearSpec& spec = opt.spec;
   print_stalk(spec.stalk, opt.stalk_source);
@@ -54,8 +59,12 @@ int run_shear_command(const ShearOptions& opt) {
   const lab::ShearResult r = run_one(spec, "shear test", frames.observer());
   frames.finish();
   print_run_stats(r.dt, r.time_step, static_cast<long long>(r.steps), r.threads, r.wall_s, r.kinetic_to_work_max);
-  std::printf("F_max  = %.3f N at %.2f mm of blade travel   (paper: %.2f N measured)\n", r.f_max,
-              r.travel_at_f_max * 1e3, lab::kPaperShearForce);
+  std::printf("F_max  = %.3f N at %.2f mm of blade travel, %s peak   (paper: %.2f N measured)\n", r.f_max,
+              r.travel_at_f_max * 1e3, spec.raw_peak ? "raw" : "filtered", lab::kPaperShearForce);
+  std::printf("peaks: filtered %.3f N (%s), raw %.3f N (the largest single-step sample) at %.2f mm\n",
+              r.filtered.force,
+              lab::peak_filter_description(spec.peak_filter_window, spec.stroke, spec.curve_points).c_str(),
+              r.f_max_raw, r.travel_at_f_max_raw * 1e3);
   std::printf("energy = %.3f mJ (blade work over the stroke)\n", r.energy * 1e3);
   if (r.severed)
     std::printf("severed at %.2f mm of travel (t = %.4f s)\n", r.travel_at_severance * 1e3, r.time_at_severance);
@@ -74,11 +83,19 @@ int run_shear_command(const ShearOptions& opt) {
                 half.blade_speed, r.f_max, spec.blade_speed, 100.0 * change);
     summary["rate_check"] = {{"blade_speed_m_per_s", half.blade_speed},
                              {"F_max_N", h.f_max},
+                             {"F_max_raw_N", h.f_max_raw},
                              {"energy_J", h.energy},
                              {"severed", h.severed},
                              {"kinetic_to_work_max", h.kinetic_to_work_max},
                              {"F_max_relative_change", change},
                              {"wall_s", h.wall_s}};
+  }
+  if (opt.check_mass_scaling) {
+    lab::ShearSpec half = spec;
+    half.stalk.fine_mass_scaling = 0.5 * spec.stalk.fine_mass_scaling;
+    const lab::ShearResult h = run_one(half, "mass-scaling check (half the scaling)");
+    summary["mass_scaling_check"] = mass_scaling_check(spec.stalk.fine_mass_scaling, r.f_max, r.steps, r.wall_s,
+                                                       h.f_max, h.steps, h.wall_s, h.kinetic_to_work_max);
   }
   summary["version"] = STALKLAB_VERSION;
   summary["stalk_parameters"] = opt.stalk_source;

@@ -19,6 +19,7 @@ struct BendOptions {
   std::string out = "out/bend";
   std::string stalk_source = "built-in";  // where the stalk parameters came from (printed and in summary.json)
   bool check_rate = false;
+  bool check_mass_scaling = false;        // rerun with half the fine zone's mass scaling
   int threads = 0;
   FrameOptions frames;
 };
@@ -29,6 +30,7 @@ struct ShearOptions {
   std::string out = "out/shear";
   std::string stalk_source = "built-in";
   bool check_rate = false;
+  bool check_mass_scaling = false;
   int threads = 0;
   FrameOptions frames;
 };

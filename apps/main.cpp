@@ -30,7 +30,7 @@ struct StalkCli {
   std::string file;
   double d_mm = 0, l_mm = 0, r_mm = 0, rb_mm = 0, density_scale = 1, kn = 0, kt = 0, sigma = 0, tau = 0;
   double rind_mm = 0, rind_stiffness = 1, rind_strength = 1, axial_deg = 0, axial_stiffness = 1, axial_strength = 1;
-  double fine_r_mm = 0, fine_w_mm = 0, fine_t_mm = 0, fine_c_mm = -1;
+  double fine_r_mm = 0, fine_w_mm = 0, fine_t_mm = 0, fine_c_mm = -1, fine_mass = 0;
   std::uint64_t seed = 1;
   std::string packing;
   std::vector<CLI::Option*> given;
@@ -46,6 +46,7 @@ struct StalkCli {
     packing = s.packing == dem::Packing::kFcc ? "fcc" : "random";
     fine_r_mm = s.fine_radius * 1e3, fine_w_mm = s.fine_width * 1e3, fine_t_mm = s.fine_transition * 1e3;
     fine_c_mm = s.fine_centre < 0.0 ? -1.0 : s.fine_centre * 1e3;
+    fine_mass = s.fine_mass_scaling;
     cmd->add_option("--stalk", file, "stalk parameter file (TOML; default: " + lab::default_stalk_file().string() +
                                          " when present)")->check(CLI::ExistingFile);
     given = {
@@ -87,7 +88,10 @@ struct StalkCli {
                         "fine zone: grading to the coarse packing on each side [mm] (0: a sharp change)")
             ->capture_default_str()->check(CLI::NonNegativeNumber),
         cmd->add_option("--fine-centre-mm", fine_c_mm, "fine zone: centre of the slab along the stalk [mm] (-1: mid-length)")
-            ->capture_default_str()->check(CLI::Range(-1.0, 1e4))};
+            ->capture_default_str()->check(CLI::Range(-1.0, 1e4)),
+        cmd->add_option("--fine-mass-scaling", fine_mass,
+                        "fine zone: selective mass scaling, 0 (none) to 1 (the zone's time step equals the coarse "
+                        "body's); see --check-mass-scaling")->capture_default_str()->check(CLI::Range(0.0, 1.0))};
   }
 
   // The stalk for a run with this torque-feedback setting; `source` says where its parameters came from.
@@ -126,6 +130,7 @@ struct StalkCli {
     set(18, s.fine_width, fine_w_mm * 1e-3);
     set(19, s.fine_transition, fine_t_mm * 1e-3);
     set(20, s.fine_centre, fine_c_mm * 1e-3);
+    set(21, s.fine_mass_scaling, fine_mass);
     if (overridden) source += ", with command-line overrides";
     return s;
   }
@@ -177,6 +182,8 @@ int main(int argc, char** argv) {
   auto* cmd_bend = app.add_subcommand("bend", "three-point bending of the stalk (paper's P/3PB test)");
   cmd_bend->add_option("--out", bend.out, "output directory")->capture_default_str();
   cmd_bend->add_flag("--check-rate", bend.check_rate, "rerun at half the loading speed and report the change in F_max");
+  cmd_bend->add_flag("--check-mass-scaling", bend.check_mass_scaling,
+                     "rerun with half the fine zone's mass scaling and report the change in F_max");
   cmd_bend->add_option("--span-mm", span_mm, "support span L3 [mm]")->capture_default_str()->check(CLI::PositiveNumber);
   cmd_bend->add_option("--stroke-mm", stroke_mm, "probe stroke [mm]")->capture_default_str()->check(CLI::PositiveNumber);
   cmd_bend->add_option("--speed-mm-per-s", speed_mm_per_s, "probe speed [mm/s] (quasi-static: see --check-rate)")
@@ -186,6 +193,14 @@ int main(int argc, char** argv) {
                      "run the whole stroke (default: end 1 mm after the force has fallen below half its peak)");
   cmd_bend->add_option("--local-damping", bend.spec.local_damping, "Cundall local damping alpha in [0, 1)")
       ->capture_default_str()->check(CLI::Range(0.0, 0.99));
+  cmd_bend->add_flag("--elastic-contacts", bend.spec.elastic_contacts,
+                     "restitution 1 at every contact (no contact dashpots; for rate studies)");
+  double peak_filter_mm = bend.spec.peak_filter_window * 1e3;
+  cmd_bend->add_option("--peak-filter-mm", peak_filter_mm,
+                       "filtered peak: centred moving average over this much probe travel [mm] (0: interval means only)")
+      ->capture_default_str()->check(CLI::Range(0.0, 5.0));
+  cmd_bend->add_flag("--raw-peak", bend.spec.raw_peak,
+                     "F_max from the raw samples instead of the filtered peak (the protocol before the filter)");
   cmd_bend->add_option("--torque-feedback", feedback, "apply bond moments to the particles: on | off (EDEM internal)")
       ->capture_default_str()->check(CLI::IsMember({"on", "off"}));
   cmd_bend->add_option("--threads", bend.threads, "OpenMP threads (default: all cores)");
@@ -206,6 +221,8 @@ int main(int argc, char** argv) {
   auto* cmd_shear = app.add_subcommand("shear", "shear test of the stalk (paper's P/MORS razor blade)");
   cmd_shear->add_option("--out", shear.out, "output directory")->capture_default_str();
   cmd_shear->add_flag("--check-rate", shear.check_rate, "rerun at half the blade speed and report the change in F_max");
+  cmd_shear->add_flag("--check-mass-scaling", shear.check_mass_scaling,
+                      "rerun with half the fine zone's mass scaling and report the change in F_max");
   cmd_shear->add_option("--stroke-mm", s_stroke_mm, "blade stroke [mm]")->capture_default_str()->check(CLI::PositiveNumber);
   cmd_shear->add_option("--speed-mm-per-s", blade_mm_per_s, "blade speed [mm/s] (quasi-static: see --check-rate)")
       ->capture_default_str()->check(CLI::PositiveNumber);
@@ -219,6 +236,14 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   cmd_shear->add_option("--local-damping", shear.spec.local_damping, "Cundall local damping alpha in [0, 1)")
       ->capture_default_str()->check(CLI::Range(0.0, 0.99));
+  cmd_shear->add_flag("--elastic-contacts", shear.spec.elastic_contacts,
+                      "restitution 1 at every contact (no contact dashpots; for rate studies)");
+  cmd_shear->add_flag("--raw-peak", shear.spec.raw_peak,
+                      "F_max from the raw samples instead of the filtered peak (the protocol before the filter)");
+  double s_peak_filter_mm = shear.spec.peak_filter_window * 1e3;
+  cmd_shear->add_option("--peak-filter-mm", s_peak_filter_mm,
+                        "filtered peak: centred moving average over this much blade travel [mm] (0: interval means only)")
+      ->capture_default_str()->check(CLI::Range(0.0, 5.0));
   cmd_shear->add_option("--torque-feedback", s_feedback, "apply bond moments to the particles: on | off (EDEM internal)")
       ->capture_default_str()->check(CLI::IsMember({"on", "off"}));
   cmd_shear->add_option("--threads", shear.threads, "OpenMP threads (default: all cores)");
@@ -391,6 +416,8 @@ int main(int argc, char** argv) {
   cmd_bench_engine->add_option("--particles", be.particles, "lengthen the stalk to about this many particles");
   cmd_bench_engine->add_flag("--scaling", be.scaling, "also run stalks of 4x and 14x (about 100k) the particles");
   cmd_bench_engine->add_flag("--json", be.json, "one JSON object per run");
+  cmd_bench_engine->add_flag("!--scalar", be.spec.vector_kernels,
+                             "the scalar bond law for every bond instead of the vector kernel");
   bench::RenderBenchSpec br;
   auto* cmd_bench_render = cmd_bench->add_subcommand("render", "frame time at 1280x720 for 20k and 100k particles");
   cmd_bench_render->add_option("--frames", br.frames, "timed frames per case (median)")->capture_default_str();
@@ -470,6 +497,7 @@ int main(int argc, char** argv) {
       bend.spec.rig.span = span_mm * 1e-3;
       bend.spec.stroke = stroke_mm * 1e-3;
       bend.spec.probe_speed = speed_mm_per_s * 1e-3;
+      bend.spec.peak_filter_window = peak_filter_mm * 1e-3;
       if (full_stroke) bend.spec.stop_after_failure = -1.0;
       bend.spec.bond_torque_feedback = feedback == "on";
       bend.spec.stalk = bend_stalk.resolve(bend.spec.bond_torque_feedback, bend.stalk_source);
@@ -519,6 +547,7 @@ int main(int argc, char** argv) {
     if (cmd_shear->parsed()) {
       shear.spec.stroke = s_stroke_mm * 1e-3;
       shear.spec.blade_speed = blade_mm_per_s * 1e-3;
+      shear.spec.peak_filter_window = s_peak_filter_mm * 1e-3;
       shear.spec.rig.blade.wedge_angle = wedge_deg * dem::kPi / 180.0;
       shear.spec.rig.blade.thickness = blade_t_mm * 1e-3;
       shear.spec.rig.blade.edge_radius = edge_r_mm * 1e-3;

@@ -44,6 +44,21 @@ void print_run_stats(double dt, const dem::TimeStepReport& time_step, long long 
               kinetic_to_work_max < lab::kQuasiStaticBound ? "within" : "ABOVE", lab::kQuasiStaticBound);
 }
 
+nlohmann::json mass_scaling_check(double scaling, double f_max, long long steps, double wall_s, double half_f_max,
+                                  long long half_steps, double half_wall_s, double half_kinetic_to_work) {
+  const double change = (half_f_max - f_max) / f_max;
+  std::printf("mass-scaling check: F_max %.3f N with fine-zone mass scaling %.3g (%lld steps, %s) vs %.3f N with "
+              "%.3g (%lld steps, %s): change %+.2f %%\n",
+              f_max, scaling, steps, format_duration(wall_s).c_str(), half_f_max, 0.5 * scaling, half_steps,
+              format_duration(half_wall_s).c_str(), 100.0 * change);
+  return {{"fine_mass_scaling", 0.5 * scaling},
+          {"F_max_N", half_f_max},
+          {"steps", half_steps},
+          {"wall_s", half_wall_s},
+          {"kinetic_to_work_max", half_kinetic_to_work},
+          {"F_max_relative_change", change}};
+}
+
 void print_bonds(const lab::BondUtilisation& u, int broken, const std::map<std::string, int>& by_mode) {
   std::printf("most loaded bond at F_max: sigma %.1f %% of sigma_max (%s), tau %.1f %% of tau_max (%s)\n",
               100.0 * u.sigma_ratio, u.sigma_mode.c_str(), 100.0 * u.tau_ratio, u.tau_mode.c_str());

@@ -24,6 +24,10 @@ void print_stalk(const dem::StalkSpec& stalk, const std::string& source);
 // After a run: the time step and its terms, steps, threads, wall time and the quasi-static check.
 void print_run_stats(double dt, const dem::TimeStepReport& time_step, long long steps, int threads, double wall_s,
                      double kinetic_to_work_max);
+// The selective mass-scaling check (DESIGN.md, quasi-static tests): the run with mass scaling f against its rerun
+// with f / 2; prints the change in F_max and the cost of each, and returns the summary.json entry.
+nlohmann::json mass_scaling_check(double scaling, double f_max, long long steps, double wall_s, double half_f_max,
+                                  long long half_steps, double half_wall_s, double half_kinetic_to_work);
 // The most loaded bond at the peak, then the broken bonds by mode (no newline: callers may add to the line).
 void print_bonds(const lab::BondUtilisation& at_peak, int broken, const std::map<std::string, int>& by_mode);
 // Writes OUT/curve.csv, breaks.csv and summary.json (atomically) and curve.png (force against the first column,

@@ -10,6 +10,10 @@
 
 namespace stalklab::lab {
 
+double bending_strength(double force, double span, double diameter) {
+  return 8.0 * force * span / (dem::kPi * diameter * diameter * diameter);
+}
+
 void BendSpec::validate() const {
   stalk.validate();
   auto bad = [](const char* key, double v, const char* valid) {
@@ -19,6 +23,8 @@ void BendSpec::validate() const {
   if (!(probe_speed > 0.0)) bad("probe_speed", probe_speed, "> 0 m/s");
   if (!(local_damping >= 0.0 && local_damping < 1.0)) bad("local_damping", local_damping, "0 <= alpha < 1");
   if (curve_points < 10) bad("curve_points", curve_points, ">= 10");
+  if (!(peak_filter_window >= 0.0 && peak_filter_window <= 5e-3))
+    bad("peak_filter_window", peak_filter_window, "0 to 5e-3 m of travel");
   if (!(ramp >= 0.0)) bad("ramp", ramp, ">= 0 m");
   if (!(rig.span > 0.0 && rig.span < stalk.length)) bad("span", rig.span, "0 < span < stalk length");
   if (stop_after_failure == 0.0 || std::isnan(stop_after_failure))
@@ -28,7 +34,7 @@ void BendSpec::validate() const {
 BendResult run_bend(const BendSpec& spec, const BendProgress& progress, const StepObserver& on_step) {
   spec.validate();
   const auto t0 = std::chrono::steady_clock::now();
-  const dem::StalkModel stalk = dem::build_stalk(spec.stalk);
+  const dem::StalkModel stalk = dem::build_stalk(spec.elastic_contacts ? with_elastic_contacts(spec.stalk) : spec.stalk);
   dem::SimulationSettings set;
   set.dt = spec.dt;
   set.gravity = {0.0, 0.0, -9.81};
@@ -60,13 +66,14 @@ BendResult run_bend(const BendSpec& spec, const BendProgress& progress, const St
     p.kinetic = s.kinetic;
     p.work = s.work;
     p.broken = s.broken;
+    p.force_mean = s.force_mean;
     res.curve.push_back(p);
-    if (p.force > res.f_max) {
-      res.f_max = p.force;
-      res.deflection_at_f_max = p.deflection;
+    if (p.force > res.f_max_raw) {
+      res.f_max_raw = p.force;
+      res.deflection_at_f_max_raw = p.deflection;
       res.utilisation_at_f_max = bond_utilisation(sim);
     }
-    if (p.force >= 0.5 * res.f_max) last_loaded = p.deflection;
+    if (p.force >= 0.5 * res.f_max_raw) last_loaded = p.deflection;
   };
   auto report = [&](double fraction, std::int64_t steps) {
     if (!progress) return;
@@ -78,8 +85,12 @@ BendResult run_bend(const BendSpec& spec, const BendProgress& progress, const St
   const std::int64_t total = run_stroke(sim, profile, driver, spec.curve_points, sample, report, on_step);
   res.steps = total;
   res.travel_end = res.curve.empty() ? 0.0 : res.curve.back().deflection;
-  const double d = spec.stalk.diameter;
-  res.sigma_c = 8.0 * res.f_max * spec.rig.span / (dem::kPi * d * d * d);
+  std::vector<double> travel, force_mean;
+  for (const CurvePoint& p : res.curve) travel.push_back(p.deflection), force_mean.push_back(p.force_mean);
+  res.filtered = filtered_peak(travel, force_mean, spec.peak_filter_window);
+  res.f_max = spec.raw_peak ? res.f_max_raw : res.filtered.force;
+  res.deflection_at_f_max = spec.raw_peak ? res.deflection_at_f_max_raw : res.filtered.travel;
+  res.sigma_c = bending_strength(res.f_max, spec.rig.span, spec.stalk.diameter);
   record_run_end(res, sim, spec.stroke, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
                  [](const CurvePoint& p) { return p.deflection; });
   return res;
@@ -93,12 +104,21 @@ nlohmann::json BendResult::summary(const BendSpec& spec) const {
   j["sigma_c_Pa"] = sigma_c;
   j["sigma_c_paper_Pa"] = kPaperBendingStrength;
   j["sigma_c_relative_error"] = (sigma_c - kPaperBendingStrength) / kPaperBendingStrength;
+  j["F_max_raw_N"] = f_max_raw;
+  j["deflection_at_F_max_raw_m"] = deflection_at_f_max_raw;
+  j["sigma_c_raw_Pa"] = bending_strength(f_max_raw, spec.rig.span, spec.stalk.diameter);
+  j["F_max_filtered_N"] = filtered.force;
+  j["sigma_c_filtered_Pa"] = bending_strength(filtered.force, spec.rig.span, spec.stalk.diameter);
+  j["peak"] = spec.raw_peak ? "raw" : "filtered";
+  j["peak_filter"] = peak_filter_description(spec.peak_filter_window, spec.stroke, spec.curve_points);
+  j["elastic_contacts"] = spec.elastic_contacts;
   j["particles"] = particles;
   j["bonds"] = bonds;
   j["broken_bonds"] = broken_bonds;
   j["broken_bonds_by_mode"] = broken_by_mode;
   j["bond_utilisation_at_F_max"] = utilisation_at_f_max.to_json();
   j["steps"] = steps;
+  j["particle_steps"] = static_cast<double>(particles) * static_cast<double>(steps);
   j["dt_s"] = dt;
   j["dt_limit_s"] = time_step.limit;
   j["dt_limiting_term"] = time_step.limiting;
@@ -108,6 +128,7 @@ nlohmann::json BendResult::summary(const BendSpec& spec) const {
   j["kinetic_to_work_bound"] = kQuasiStaticBound;
   j["probe_speed_m_per_s"] = spec.probe_speed;
   j["density_scale"] = spec.stalk.density_scale;
+  j["fine_mass_scaling"] = spec.stalk.fine_mass_scaling;
   j["local_damping"] = spec.local_damping;
   j["bond_torque_feedback"] = spec.bond_torque_feedback;
   j["rig_geometry"] = to_string(spec.geometry);

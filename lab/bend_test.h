@@ -46,6 +46,13 @@ struct BendSpec {
   // stroke (`stalklab bend --full-stroke`).
   double stop_after_failure = 1e-3;  // [m]
   bool bond_torque_feedback = true;
+  // Restitution 1 at every contact (stalk-stalk and stalk-tool: no contact dashpots), to tell the contact damping's
+  // share of a rate effect from inertia's (docs/calibration/bending_rate.md).
+  bool elastic_contacts = false;
+  double peak_filter_window = kPeakFilterWindow;  // [m] of probe travel (filtered_peak)
+  // F_max from the raw samples instead (the protocol before the filter: a sample can catch the crest of the
+  // stalk's ringing, 4-12 % above the filtered peak; docs/calibration/bending_rate.md).
+  bool raw_peak = false;
   RigGeometry geometry = RigGeometry::kMesh;  // mesh rig, or analytic cylinders as the cross-check
   double dt = 0.0;                // [s], 0 = automatic
   int curve_points = 400;         // samples along the stroke
@@ -57,19 +64,27 @@ struct BendSpec {
 // (BendSpec::probe_speed); --check-rate and calibrate's rate check report it.
 inline double linear_zero_speed_limit(double at_v, double at_half_v) { return 2.0 * at_half_v - at_v; }
 
+// Bending strength of a round beam, sigma_c = 8 F L3 / (pi D^3) [Pa] (paper eq. 9; F [N], span L3 and D [m]).
+double bending_strength(double force, double span, double diameter);
+
 struct CurvePoint {
   double deflection = 0.0;        // probe travel [m]
   double force = 0.0;             // probe reaction, upward [N]
   double kinetic = 0.0;           // particle kinetic energy [J]
   double work = 0.0;              // work done by the probe [J]
   int broken = 0;                 // broken bonds so far
+  double force_mean = 0.0;        // probe reaction averaged over the steps since the previous point [N]
 };
 
 struct BendResult {
   std::vector<CurvePoint> curve;
+  // The headline peak: through the stated filter (lab/loading.h filtered_peak) unless BendSpec::raw_peak.
   double f_max = 0.0;             // [N]
   double deflection_at_f_max = 0.0;  // [m]
   double sigma_c = 0.0;           // [Pa] 8 F_max L3 / (pi D^3)
+  double f_max_raw = 0.0;         // [N] the largest raw sample (the reaction at one step)
+  double deflection_at_f_max_raw = 0.0;  // [m]
+  FilteredPeak filtered;          // the filtered peak, whichever the headline is
   double kinetic_to_work_max = 0.0;  // max KE/W over the samples past 10 % of the stroke
   int particles = 0, bonds = 0, broken_bonds = 0;
   bool stopped_at_failure = false;   // the run ended before the stroke's end (BendSpec::stop_after_failure)

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "dem/bond_law.h"
 #include "dem/constants.h"
@@ -41,9 +42,15 @@ std::int64_t run_stroke(dem::Simulation& sim, const LoadProfile& profile, const 
   const auto total = static_cast<std::int64_t>(std::ceil(profile.duration() / dt));
   const std::int64_t every = std::max<std::int64_t>(1, total / std::max(1, points));
   const std::int64_t report_every = std::max<std::int64_t>(1, total / 100);
+  double force_sum = 0.0;       // reaction summed over the steps since the last sample [N]
+  std::int64_t force_steps = 0;
   for (std::int64_t k = 1; k <= total; ++k) {
     if (driver.before_step) driver.before_step((static_cast<double>(k) - 0.5) * dt);
     sim.step();
+    if (sample) {
+      force_sum += driver.force();
+      ++force_steps;
+    }
     if (on_step) {
       const double t = sim.state().time - t_start;
       on_step(sim, t, profile.travel_at(t), k == total);
@@ -53,6 +60,9 @@ std::int64_t run_stroke(dem::Simulation& sim, const LoadProfile& profile, const 
       s.time = sim.state().time - t_start;
       s.travel = profile.travel_at(s.time);
       s.force = driver.force();
+      s.force_mean = force_sum / static_cast<double>(force_steps);
+      force_sum = 0.0;
+      force_steps = 0;
       s.kinetic = sim.kinetic_energy();
       s.work = driver.work();
       s.broken = static_cast<int>(sim.breaks().size());
@@ -66,6 +76,35 @@ std::int64_t run_stroke(dem::Simulation& sim, const LoadProfile& profile, const 
     if (progress && (k % report_every == 0 || k == total)) progress(static_cast<double>(k) / total, k);
   }
   return total;
+}
+
+FilteredPeak filtered_peak(const std::vector<double>& travel, const std::vector<double>& force_mean, double window) {
+  FilteredPeak best;
+  const std::size_t n = std::min(travel.size(), force_mean.size());
+  std::size_t lo = 0, hi = 0;  // samples within +-window/2 of sample k: [lo, hi)
+  for (std::size_t k = 0; k < n; ++k) {
+    while (hi < n && travel[hi] <= travel[k] + 0.5 * window) ++hi;
+    while (travel[lo] < travel[k] - 0.5 * window) ++lo;
+    double sum = 0.0;  // summed afresh (a running sum would carry the rounding of every sample it passed)
+    for (std::size_t q = lo; q < hi; ++q) sum += force_mean[q];
+    const double f = sum / static_cast<double>(hi - lo);
+    if (k == 0 || f > best.force) best = {f, travel[k]};
+  }
+  return best;
+}
+
+std::string peak_filter_description(double window, double stroke, int points) {
+  char buf[200];
+  std::snprintf(buf, sizeof buf, "reaction averaged over each %.4g mm sample interval, then a centred moving average "
+                "over %.4g mm of travel", 1e3 * stroke / std::max(1, points), 1e3 * window);
+  return buf;
+}
+
+dem::StalkSpec with_elastic_contacts(dem::StalkSpec stalk) {
+  stalk.self.restitution = 1.0;
+  stalk.stalk_tool.restitution = 1.0;
+  for (auto& t : stalk.extra_tools) t.stalk_contact.restitution = 1.0;
+  return stalk;
 }
 
 BondUtilisation bond_utilisation(const dem::Simulation& sim) {
@@ -109,6 +148,7 @@ nlohmann::json stalk_json(const dem::StalkSpec& spec, const dem::StalkStats& sta
           {"mean_coordination", stats.mean_coordination},
           {"solid_fraction", stats.solid_fraction},
           {"model_mass_kg", stats.model_mass},
+          {"scaled_mass_kg", stats.scaled_mass},
           {"real_mass_kg", stats.real_mass},
           {"rind_thickness_m", spec.rind_thickness},
           {"rind_bond_stiffness_factor", spec.rind_stiffness_factor},
@@ -121,7 +161,9 @@ nlohmann::json stalk_json(const dem::StalkSpec& spec, const dem::StalkStats& sta
                       {"width_m", spec.fine_width},
                       {"transition_m", spec.fine_transition},
                       {"centre_m", spec.fine_zone_centre()},
-                      {"particles", stats.fine_particles}};
+                      {"particles", stats.fine_particles},
+                      {"mass_scaling", spec.fine_mass_scaling},
+                      {"max_mass_factor", stats.max_mass_factor}};
   return j;
 }
 

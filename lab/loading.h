@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <cstdint>
 #include <functional>
+#include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -36,7 +38,8 @@ dem::MeshMotionFn descending_motion(const geometry::RigidTransform& start, const
 struct StrokeSample {
   double time = 0.0;     // [s]
   double travel = 0.0;   // [m] tool travel since the start
-  double force = 0.0;    // [N] upward reaction of the particles on the tool
+  double force = 0.0;    // [N] upward reaction of the particles on the tool, at the sample's step
+  double force_mean = 0.0;  // [N] the reaction averaged over every step since the previous sample
   double kinetic = 0.0;  // [J] particle kinetic energy
   double work = 0.0;     // [J] work done by the tool on the particles
   int broken = 0;        // bonds broken so far
@@ -97,6 +100,22 @@ void record_run_end(Result& r, const dem::Simulation& sim, double stroke, double
   for (const auto& b : r.breaks) ++r.broken_by_mode[dem::to_string(b.mode)];
   r.wall_s = wall_s;
 }
+
+// The peak of a force curve through a stated low-pass filter: the reaction averaged over every step of each
+// sample interval (StrokeSample::force_mean), then a centred moving average over `window` of travel [m]. A load
+// cell reads the same way (its electronics average; Instron and texture analysers sample at 0.1-1 kHz), and the
+// filter takes out the ringing of the stalk's first modes (~1 ms) and the contact chatter that a raw sample can
+// catch at its crest. Returns the peak and sets *at to its travel. Needs travel ascending.
+struct FilteredPeak {
+  double force = 0.0;    // [N]
+  double travel = 0.0;   // [m]
+};
+FilteredPeak filtered_peak(const std::vector<double>& travel, const std::vector<double>& force_mean, double window);
+inline constexpr double kPeakFilterWindow = 0.1e-3;  // [m] of tool travel (1 ms at 0.1 m/s)
+// The filter in words, for summary.json.
+std::string peak_filter_description(double window, double stroke, int points);
+// The stalk with restitution 1 at its contacts (with itself and with every tool material): no contact dashpots.
+dem::StalkSpec with_elastic_contacts(dem::StalkSpec stalk);
 
 // The stalk and bond blocks of every protocol's summary.json (keys carry units).
 nlohmann::json stalk_json(const dem::StalkSpec& spec, const dem::StalkStats& stats);

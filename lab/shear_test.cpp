@@ -68,6 +68,8 @@ void ShearSpec::validate() const {
   if (!(blade_speed > 0.0)) bad("blade_speed", blade_speed, "> 0 m/s");
   if (!(local_damping >= 0.0 && local_damping < 1.0)) bad("local_damping", local_damping, "0 <= alpha < 1");
   if (curve_points < 10) bad("curve_points", curve_points, ">= 10");
+  if (!(peak_filter_window >= 0.0 && peak_filter_window <= 5e-3))
+    bad("peak_filter_window", peak_filter_window, "0 to 5e-3 m of travel");
   if (!(ramp >= 0.0)) bad("ramp", ramp, ">= 0 m");
   if (!(rig.slot > rig.blade.thickness)) bad("slot", rig.slot, "> blade thickness");
   if (!(rig.blade.width > stalk.diameter)) bad("blade.width", rig.blade.width, "> stalk diameter");
@@ -93,7 +95,7 @@ double crush_zone_width(const std::vector<dem::BreakEvent>& breaks) {
 ShearResult run_shear(const ShearSpec& spec, const ShearObserver& observer) {
   spec.validate();
   const auto t0 = std::chrono::steady_clock::now();
-  const dem::StalkModel stalk = dem::build_stalk(spec.stalk);
+  const dem::StalkModel stalk = dem::build_stalk(spec.elastic_contacts ? with_elastic_contacts(spec.stalk) : spec.stalk);
   dem::SimulationSettings set;
   set.dt = spec.dt;
   set.gravity = {0.0, 0.0, -9.81};
@@ -124,6 +126,7 @@ ShearResult run_shear(const ShearSpec& spec, const ShearObserver& observer) {
     p.kinetic = s.kinetic;
     p.work = s.work;
     p.broken = s.broken;
+    p.force_mean = s.force_mean;
     const Severance sev = detect_severance(sim, spec.severance);
     p.pieces = sev.pieces;
     if (sev.severed() && !res.severed) {
@@ -132,9 +135,9 @@ ShearResult run_shear(const ShearSpec& spec, const ShearObserver& observer) {
       res.time_at_severance = s.time;
     }
     res.curve.push_back(p);
-    if (p.force > res.f_max) {
-      res.f_max = p.force;
-      res.travel_at_f_max = p.travel;
+    if (p.force > res.f_max_raw) {
+      res.f_max_raw = p.force;
+      res.travel_at_f_max_raw = p.travel;
       res.utilisation_at_f_max = bond_utilisation(sim);
     }
     if (observer.sample) observer.sample(sim, s.travel);
@@ -149,6 +152,11 @@ ShearResult run_shear(const ShearSpec& spec, const ShearObserver& observer) {
   res.steps = run_stroke(sim, profile, driver, spec.curve_points, sample, report, observer.step);
   res.energy = sim.mesh_work(rig.blade);
   res.travel_end = res.curve.empty() ? 0.0 : res.curve.back().travel;
+  std::vector<double> travel, force_mean;
+  for (const ShearPoint& p : res.curve) travel.push_back(p.travel), force_mean.push_back(p.force_mean);
+  res.filtered = filtered_peak(travel, force_mean, spec.peak_filter_window);
+  res.f_max = spec.raw_peak ? res.f_max_raw : res.filtered.force;
+  res.travel_at_f_max = spec.raw_peak ? res.travel_at_f_max_raw : res.filtered.travel;
   record_run_end(res, sim, spec.stroke, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
                  [](const ShearPoint& p) { return p.travel; });
   res.crush_zone_width = crush_zone_width(res.breaks);
@@ -159,6 +167,12 @@ nlohmann::json ShearResult::summary(const ShearSpec& spec) const {
   nlohmann::json j;
   j["test"] = "shear";
   j["F_max_N"] = f_max;
+  j["F_max_raw_N"] = f_max_raw;
+  j["travel_at_F_max_raw_m"] = travel_at_f_max_raw;
+  j["F_max_filtered_N"] = filtered.force;
+  j["peak"] = spec.raw_peak ? "raw" : "filtered";
+  j["peak_filter"] = peak_filter_description(spec.peak_filter_window, spec.stroke, spec.curve_points);
+  j["elastic_contacts"] = spec.elastic_contacts;
   j["F_max_paper_N"] = kPaperShearForce;
   j["F_max_relative_error"] = (f_max - kPaperShearForce) / kPaperShearForce;
   j["travel_at_F_max_m"] = travel_at_f_max;
@@ -176,6 +190,7 @@ nlohmann::json ShearResult::summary(const ShearSpec& spec) const {
   j["particles"] = particles;
   j["bonds"] = bonds;
   j["steps"] = steps;
+  j["particle_steps"] = static_cast<double>(particles) * static_cast<double>(steps);
   j["dt_s"] = dt;
   j["dt_limit_s"] = time_step.limit;
   j["dt_limiting_term"] = time_step.limiting;
@@ -185,6 +200,7 @@ nlohmann::json ShearResult::summary(const ShearSpec& spec) const {
   j["kinetic_to_work_bound"] = kQuasiStaticBound;
   j["blade_speed_m_per_s"] = spec.blade_speed;
   j["density_scale"] = spec.stalk.density_scale;
+  j["fine_mass_scaling"] = spec.stalk.fine_mass_scaling;
   j["local_damping"] = spec.local_damping;
   j["bond_torque_feedback"] = spec.bond_torque_feedback;
   j["stroke_m"] = spec.stroke;

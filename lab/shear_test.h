@@ -52,6 +52,9 @@ struct ShearSpec {
   double local_damping = 0.3;      // Cundall alpha
   double ramp = 0.2e-3;            // [m] speed ramp (as BendSpec::ramp)
   bool bond_torque_feedback = true;
+  bool elastic_contacts = false;   // restitution 1 at every contact (as BendSpec::elastic_contacts)
+  double peak_filter_window = kPeakFilterWindow;  // [m] of blade travel (filtered_peak)
+  bool raw_peak = false;           // F_max from the raw samples (as BendSpec::raw_peak)
   double dt = 0.0;                 // [s], 0 = automatic
   int curve_points = 400;
   SeveranceSpec severance;
@@ -70,12 +73,17 @@ struct ShearPoint {
   double work = 0.0;               // [J] blade work on the particles
   int broken = 0;
   int pieces = 1;                  // pieces of substance of the stalk
+  double force_mean = 0.0;         // [N] reaction averaged over the steps since the previous point
 };
 
 struct ShearResult {
   std::vector<ShearPoint> curve;
+  // The headline peak: through the stated filter (lab/loading.h filtered_peak) unless ShearSpec::raw_peak.
   double f_max = 0.0;              // [N]
   double travel_at_f_max = 0.0;    // [m]
+  double f_max_raw = 0.0;          // [N] the largest raw sample
+  double travel_at_f_max_raw = 0.0;  // [m]
+  FilteredPeak filtered;           // the filtered peak, whichever the headline is
   double energy = 0.0;             // [J] integral of blade power over the stroke
   bool severed = false;
   double travel_at_severance = -1.0;  // [m], -1 when not severed

@@ -1,6 +1,9 @@
 // Smoke tests of the three-point bending protocol (the full default run is the main job, not a test).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <vector>
+
 #include <cmath>
 #include <cstdio>
 
@@ -145,6 +148,32 @@ TEST(BendTest, LinearZeroSpeedLimitIsExactForALinearLaw) {
   const double a = 3.41e6, b = 1.5e7, c = 4e7, v = 0.1;
   EXPECT_NEAR(linear_zero_speed_limit(a + b * v, a + b * v / 2), a, 1e-9 * a);
   EXPECT_NEAR(linear_zero_speed_limit(a + c * v * v, a + c * v * v / 4), a - c * v * v / 2, 1e-9 * a);
+}
+
+// The filtered peak (lab/loading.h filtered_peak) against closed forms. A smooth peak F0 (1 - ((x - x0)/w)^2) with a
+// ringing of amplitude a and wavelength lambda on top: the raw maximum reads about F0 + a, while a centred
+// moving average over exactly one wavelength removes the sine and leaves the parabola averaged over the window,
+// F0 (1 - (W/w)^2 / 12) at x0 (the mean of -u^2 over [-W/2, W/2] is -W^2/12).
+TEST(BendTest, FilteredPeakRemovesRingingAndKeepsTheSmoothPeak) {
+  const double f0 = 3.0, x0 = 2.4e-3, w = 2e-3, a = 0.3, lambda = 0.1e-3;
+  std::vector<double> travel, force;
+  double raw = 0.0;
+  for (int k = 0; k <= 6000; ++k) {  // 1 um spacing over 6 mm
+    const double x = 1e-6 * k, u = (x - x0) / w;
+    travel.push_back(x);
+    force.push_back(f0 * (1.0 - u * u) + a * std::sin(2.0 * dem::kPi * x / lambda));
+    raw = std::max(raw, force.back());
+  }
+  const FilteredPeak p = filtered_peak(travel, force, lambda);
+  const double expected = f0 * (1.0 - (lambda / w) * (lambda / w) / 12.0);
+  EXPECT_GT(raw, f0 + 0.9 * a);
+  EXPECT_NEAR(p.force, expected, 2e-3 * f0);  // the window holds 101 points, not a continuum
+  EXPECT_NEAR(p.travel, x0, 0.5 * lambda);  // the flat top: a residual of a/101 moves the maximum by ~20 um
+  // A zero window is the samples themselves; a window wider than the curve, its mean.
+  const FilteredPeak none = filtered_peak(travel, force, 0.0);
+  EXPECT_DOUBLE_EQ(none.force, raw);
+  const FilteredPeak all = filtered_peak({0.0, 1.0, 2.0}, {1.0, 5.0, 3.0}, 10.0);
+  EXPECT_DOUBLE_EQ(all.force, 3.0);
 }
 
 TEST(BendTest, BadSpecNamesTheKey) {

@@ -123,6 +123,39 @@ TEST(ShearTest, CrushZoneWidthIsTheMiddleNinetyPercentSpread) {
   EXPECT_EQ(crush_zone_width({}), 0.0);
 }
 
+// Selective mass scaling (StalkSpec::fine_mass_scaling) is legitimate only where it changes nothing: on a small
+// stalk with a fine zone (r 0.35 mm, zone 0.2 mm: lambda 0.57, the zone's density up to x3.06), the full scaling
+// cuts the steps by 1/lambda (~1.75x fewer) and the blade's F_max stays within 2 % of the unscaled run. Measured:
+// 6.548 N unscaled, 6.557 N at half the scaling, 6.547 N at full scaling (the raw single-step peaks, 7.10, 7.69
+// and 7.55 N, scatter by 8 %: the filter is what makes the comparison meaningful).
+TEST(ShearTest, FineZoneMassScalingKeepsTheBladeForce) {
+  ShearSpec spec;
+  spec.stalk.length = 8e-3;
+  spec.stalk.particle_radius = 0.35e-3;
+  spec.stalk.bond.radius = 0.3e-3;
+  spec.stalk.packing = dem::Packing::kRandomDense;
+  spec.stalk.fine_radius = 0.2e-3;
+  spec.stalk.fine_width = 2e-3;
+  spec.stalk.fine_transition = 0.5e-3;
+  spec.blade_speed = 0.1;
+  const ShearResult plain = run_shear(spec);
+  spec.stalk.fine_mass_scaling = 1.0;
+  const ShearResult scaled = run_shear(spec);
+  std::printf("F_max %.3f N unscaled (%lld steps), %.3f N with full mass scaling (%lld steps); raw peaks %.3f, %.3f N\n",
+              plain.f_max, static_cast<long long>(plain.steps), scaled.f_max, static_cast<long long>(scaled.steps),
+              plain.f_max_raw, scaled.f_max_raw);
+  EXPECT_TRUE(plain.severed);
+  EXPECT_TRUE(scaled.severed);
+  EXPECT_LT(static_cast<double>(scaled.steps), 0.7 * static_cast<double>(plain.steps));
+  EXPECT_NEAR(scaled.f_max / plain.f_max, 1.0, 0.02);
+  EXPECT_LT(plain.kinetic_to_work_max, kQuasiStaticBound);
+  const nlohmann::json j = scaled.summary(spec);
+  EXPECT_EQ(j["fine_mass_scaling"], 1.0);
+  EXPECT_NEAR(j["stalk"]["fine_zone"]["max_mass_factor"].get<double>(), 1.0 / (0.2 * 0.2 / (0.35 * 0.35)), 1e-9);
+  EXPECT_EQ(j["peak"], "filtered");
+  EXPECT_GE(j["F_max_raw_N"].get<double>(), 0.0);
+}
+
 TEST(ShearTest, BadSpecNamesTheKey) {
   ShearSpec s = small_spec();
   s.rig.slot = 0.1e-3;
