@@ -92,13 +92,9 @@ int run_bend_command(const BendOptions& opt) {
                              {"sigma_c_linear_zero_speed_Pa", s0},
                              {"wall_s", h.wall_s}};
   }
-  if (opt.check_mass_scaling) {
-    lab::BendSpec half = spec;
-    half.stalk.fine_mass_scaling = 0.5 * spec.stalk.fine_mass_scaling;
-    const lab::BendResult h = run_one(half, "mass-scaling check (half the scaling)");
-    summary["mass_scaling_check"] = mass_scaling_check(spec.stalk.fine_mass_scaling, r.f_max, r.steps, r.wall_s,
-                                                       h.f_max, h.steps, h.wall_s, h.kinetic_to_work_max);
-  }
+  if (opt.check_mass_scaling)
+    summary["mass_scaling_check"] =
+        mass_scaling_check(spec, r, [](const lab::BendSpec& s, const char* label) { return run_one(s, label); });
   summary["version"] = STALKLAB_VERSION;
   summary["stalk_parameters"] = opt.stalk_source;
   char title[200];

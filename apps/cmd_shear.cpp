@@ -90,13 +90,9 @@ int run_shear_command(const ShearOptions& opt) {
                              {"F_max_relative_change", change},
                              {"wall_s", h.wall_s}};
   }
-  if (opt.check_mass_scaling) {
-    lab::ShearSpec half = spec;
-    half.stalk.fine_mass_scaling = 0.5 * spec.stalk.fine_mass_scaling;
-    const lab::ShearResult h = run_one(half, "mass-scaling check (half the scaling)");
-    summary["mass_scaling_check"] = mass_scaling_check(spec.stalk.fine_mass_scaling, r.f_max, r.steps, r.wall_s,
-                                                       h.f_max, h.steps, h.wall_s, h.kinetic_to_work_max);
-  }
+  if (opt.check_mass_scaling)
+    summary["mass_scaling_check"] =
+        mass_scaling_check(spec, r, [](const lab::ShearSpec& s, const char* label) { return run_one(s, label); });
   summary["version"] = STALKLAB_VERSION;
   summary["stalk_parameters"] = opt.stalk_source;
   char title[200];

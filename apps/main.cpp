@@ -136,6 +136,23 @@ struct StalkCli {
   }
 };
 
+// The damping, contact and peak options that bend and shear share (lab::BendSpec, lab::ShearSpec).
+template <class Spec>
+void add_loading_options(CLI::App* cmd, Spec& spec, double& peak_filter_mm) {
+  cmd->add_option("--local-damping", spec.local_damping, "Cundall local damping alpha in [0, 1)")
+      ->capture_default_str()->check(CLI::Range(0.0, 0.99));
+  cmd->add_flag("--elastic-contacts", spec.elastic_contacts,
+                "restitution 1 at every contact (no contact dashpots; for rate studies)");
+  cmd->add_option("--peak-filter-mm", peak_filter_mm,
+                  "filtered peak: centred moving average over this much tool travel [mm] (0: interval means only)")
+      ->capture_default_str()->check(CLI::Range(0.0, 5.0));
+  cmd->add_flag("--raw-peak", spec.raw_peak,
+                "F_max from the raw samples instead of the filtered peak (the protocol before the filter)");
+  cmd->add_option("--dt-s", spec.dt,
+                  "time step [s] (0: automatic, the stable limit; a larger one is refused with the numbers)")
+      ->capture_default_str()->check(CLI::Range(0.0, 1e-3));
+}
+
 void add_frame_options(CLI::App* cmd, app::FrameOptions& f) {
   cmd->add_option("--frames", f.frames, "write this many frames evenly over the stroke (OUT/frames, snapshots, vtk)")
       ->check(CLI::Range(0, 100000));
@@ -191,16 +208,8 @@ int main(int argc, char** argv) {
   bool full_stroke = false;
   cmd_bend->add_flag("--full-stroke", full_stroke,
                      "run the whole stroke (default: end 1 mm after the force has fallen below half its peak)");
-  cmd_bend->add_option("--local-damping", bend.spec.local_damping, "Cundall local damping alpha in [0, 1)")
-      ->capture_default_str()->check(CLI::Range(0.0, 0.99));
-  cmd_bend->add_flag("--elastic-contacts", bend.spec.elastic_contacts,
-                     "restitution 1 at every contact (no contact dashpots; for rate studies)");
   double peak_filter_mm = bend.spec.peak_filter_window * 1e3;
-  cmd_bend->add_option("--peak-filter-mm", peak_filter_mm,
-                       "filtered peak: centred moving average over this much probe travel [mm] (0: interval means only)")
-      ->capture_default_str()->check(CLI::Range(0.0, 5.0));
-  cmd_bend->add_flag("--raw-peak", bend.spec.raw_peak,
-                     "F_max from the raw samples instead of the filtered peak (the protocol before the filter)");
+  add_loading_options(cmd_bend, bend.spec, peak_filter_mm);
   cmd_bend->add_option("--torque-feedback", feedback, "apply bond moments to the particles: on | off (EDEM internal)")
       ->capture_default_str()->check(CLI::IsMember({"on", "off"}));
   cmd_bend->add_option("--threads", bend.threads, "OpenMP threads (default: all cores)");
@@ -234,16 +243,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 10.0));
   cmd_shear->add_option("--slot-mm", slot_mm, "gap in the support under the blade [mm]")->capture_default_str()
       ->check(CLI::PositiveNumber);
-  cmd_shear->add_option("--local-damping", shear.spec.local_damping, "Cundall local damping alpha in [0, 1)")
-      ->capture_default_str()->check(CLI::Range(0.0, 0.99));
-  cmd_shear->add_flag("--elastic-contacts", shear.spec.elastic_contacts,
-                      "restitution 1 at every contact (no contact dashpots; for rate studies)");
-  cmd_shear->add_flag("--raw-peak", shear.spec.raw_peak,
-                      "F_max from the raw samples instead of the filtered peak (the protocol before the filter)");
   double s_peak_filter_mm = shear.spec.peak_filter_window * 1e3;
-  cmd_shear->add_option("--peak-filter-mm", s_peak_filter_mm,
-                        "filtered peak: centred moving average over this much blade travel [mm] (0: interval means only)")
-      ->capture_default_str()->check(CLI::Range(0.0, 5.0));
+  add_loading_options(cmd_shear, shear.spec, s_peak_filter_mm);
   cmd_shear->add_option("--torque-feedback", s_feedback, "apply bond moments to the particles: on | off (EDEM internal)")
       ->capture_default_str()->check(CLI::IsMember({"on", "off"}));
   cmd_shear->add_option("--threads", shear.threads, "OpenMP threads (default: all cores)");

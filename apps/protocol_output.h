@@ -28,6 +28,15 @@ void print_run_stats(double dt, const dem::TimeStepReport& time_step, long long 
 // with f / 2; prints the change in F_max and the cost of each, and returns the summary.json entry.
 nlohmann::json mass_scaling_check(double scaling, double f_max, long long steps, double wall_s, double half_f_max,
                                   long long half_steps, double half_wall_s, double half_kinetic_to_work);
+// The same for a protocol's spec and result: reruns `spec` with half the scaling through run_one(spec, label).
+template <class Spec, class Result, class RunOne>
+nlohmann::json mass_scaling_check(const Spec& spec, const Result& r, const RunOne& run_one) {
+  Spec half = spec;
+  half.stalk.fine_mass_scaling = 0.5 * spec.stalk.fine_mass_scaling;
+  const Result h = run_one(half, "mass-scaling check (half the scaling)");
+  return mass_scaling_check(spec.stalk.fine_mass_scaling, r.f_max, static_cast<long long>(r.steps), r.wall_s, h.f_max,
+                            static_cast<long long>(h.steps), h.wall_s, h.kinetic_to_work_max);
+}
 // The most loaded bond at the peak, then the broken bonds by mode (no newline: callers may add to the line).
 void print_bonds(const lab::BondUtilisation& at_peak, int broken, const std::map<std::string, int>& by_mode);
 // Writes OUT/curve.csv, breaks.csv and summary.json (atomically) and curve.png (force against the first column,

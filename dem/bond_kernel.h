@@ -69,15 +69,12 @@ int bond_blocks(const Model& m, State& s, const BondSlots& out, double dt, bool 
     // Bond constants of the block (one type for all lanes in a single-population stalk).
     const int* type = m.bond_type.data() + b0;
     const bool same_type = uniform(type);
-    const D kn_area = field(types, type, same_type, &BondConstants::kn_area);
-    const D kt_area = field(types, type, same_type, &BondConstants::kt_area);
-    const D kn_inertia = field(types, type, same_type, &BondConstants::kn_inertia);
-    const D kt_polar = field(types, type, same_type, &BondConstants::kt_polar);
-    const D sigma_max = field(types, type, same_type, &BondConstants::sigma_max);
-    const D tau_max = field(types, type, same_type, &BondConstants::tau_max);
-    const D inv_area = field(types, type, same_type, &BondConstants::inv_area);
-    const D bend_scale = field(types, type, same_type, &BondConstants::bend_scale);
-    const D twist_scale = field(types, type, same_type, &BondConstants::twist_scale);
+    auto constant = [&](double BondConstants::*member) { return field(types, type, same_type, member); };
+    const D kn_area = constant(&BondConstants::kn_area), kt_area = constant(&BondConstants::kt_area);
+    const D kn_inertia = constant(&BondConstants::kn_inertia), kt_polar = constant(&BondConstants::kt_polar);
+    const D sigma_max = constant(&BondConstants::sigma_max), tau_max = constant(&BondConstants::tau_max);
+    const D inv_area = constant(&BondConstants::inv_area), bend_scale = constant(&BondConstants::bend_scale);
+    const D twist_scale = constant(&BondConstants::twist_scale);
     D damp_normal = zero, damp_shear = zero, damp_twist = zero, damp_bend = zero;
     if (out.damp) {
       const BondDamping* row = out.damp + b0;
@@ -147,12 +144,12 @@ int bond_blocks(const Model& m, State& s, const BondSlots& out, double dt, bool 
       int pair[kLanes];
       for (int k = 0; k < kLanes; ++k) pair[k] = material[bi[k]] * n_materials + material[bj[k]];
       const bool same_pair = uniform(pair);
-      const D e_star = field(pairs, pair, same_pair, &ContactCoefficients::e_star);
-      const D g_star = field(pairs, pair, same_pair, &ContactCoefficients::g_star);
-      const D damping = field(pairs, pair, same_pair, &ContactCoefficients::damping);
-      const D shear_to_normal = field(pairs, pair, same_pair, &ContactCoefficients::shear_to_normal);
-      const D static_friction = field(pairs, pair, same_pair, &ContactCoefficients::static_friction);
-      const D rolling_friction = field(pairs, pair, same_pair, &ContactCoefficients::rolling_friction);
+      auto coefficient = [&](double ContactCoefficients::*member) { return field(pairs, pair, same_pair, member); };
+      const D e_star = coefficient(&ContactCoefficients::e_star), g_star = coefficient(&ContactCoefficients::g_star);
+      const D damping = coefficient(&ContactCoefficients::damping);
+      const D shear_to_normal = coefficient(&ContactCoefficients::shear_to_normal);
+      const D static_friction = coefficient(&ContactCoefficients::static_friction);
+      const D rolling_friction = coefficient(&ContactCoefficients::rolling_friction);
       if (dt > 0.0) rolls = touching && (zero < rolling_friction);
 
       const D overlap = zero_unless(touching, ri + rj - dist);  // 0 where not touching

@@ -26,14 +26,15 @@ struct BendSpec {
   double stroke = 6e-3;           // [m] paper: 2 mm/s for 3 s
   // Quasi-static loading (DESIGN.md): the paper's 2 mm/s would take ~4e7 steps. The probe runs faster and the
   // particles carry Cundall local damping; every run reports its kinetic-to-work ratio, and --check-rate reruns at
-  // half the speed and states the change in F_max. A stalk that fails is rate-dependent well below the
-  // kinetic/work bound: the committed set (r = 0.2 mm, seed 1) bends at 4.265, 3.713, 3.561 and 3.488 MPa at
-  // 0.4, 0.2, 0.1 and 0.05 m/s. Below 0.2 m/s that is linear in the speed, as a viscous term is (1.5 MPa per
-  // m/s), so its zero-speed limit is 3.41 MPa (3.409 from 0.2 and 0.1 m/s, 3.415 from 0.1 and 0.05 m/s) and
-  // 0.1 m/s is 4.3 % above it; seed 2 is less linear (4.080, 3.844, 3.794 MPa at 0.2, 0.1, 0.05 m/s: 0.1 m/s
-  // is 2.7 % above the limit from 0.1 and 0.05 m/s). docs/calibration/bond_ratio_study.md, "The bending test's
-  // loading rate"; --check-rate prints the linear extrapolation.
-  double probe_speed = 0.1;       // [m/s]
+  // half the speed and states the change in F_max. The rate effect is inertia and the damping's resistance to a
+  // moving stalk, not the contact dashpots, and raw peaks catch the ringing's crests
+  // (docs/calibration/bending_rate.md, examples/calibration/bending_rate_probes.sh): with restitution 1 at every
+  // contact the filtered strength moves by no systematic amount (0.0-0.2 % at 0.1 and 0.05 m/s, either sign by
+  // 0.7-3.5 % at 0.2 and 0.025 m/s); raw peaks sit 1-11 % above the filtered ones and scatter
+  // with the speed; the filtered strength falls monotonically to a plateau that local damping 0.15-0.6 share
+  // within 0.7 % at 0.025 m/s. On two packings (r 0.35 mm) 0.1 m/s reads 1.3-1.5 % above 0.025 m/s and
+  // 0.05 m/s 0.3 %: the protocol runs at 0.05 m/s, the cheapest speed within 1 % of the quasi-static strength.
+  double probe_speed = 0.05;      // [m/s]
   double local_damping = 0.3;     // Cundall alpha
   double ramp = 0.2e-3;           // [m] probe travel over which its speed ramps up linearly from zero;
                                   // runs use min(ramp, stroke / 5) so that short strokes keep a constant-speed part
