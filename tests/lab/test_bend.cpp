@@ -48,6 +48,28 @@ TEST(BendTest, ShortStalkGivesAConsistentSummary) {
                           "kinetic_to_work_max", "broken_bonds", "probe_speed_m_per_s", "density_scale"})
     EXPECT_TRUE(j.contains(key)) << key;
   EXPECT_EQ(j["particles"].get<int>(), r.particles);
+  EXPECT_DOUBLE_EQ(j["particle_steps"].get<double>(), static_cast<double>(r.particles) * static_cast<double>(r.steps));
+  // The headline is the filtered peak; the raw one is the largest sample, and --raw-peak swaps them.
+  double largest = 0.0;
+  for (const CurvePoint& p : r.curve) largest = std::max(largest, p.force);
+  EXPECT_DOUBLE_EQ(r.f_max_raw, largest);
+  EXPECT_DOUBLE_EQ(r.f_max, r.filtered.force);
+  EXPECT_EQ(j["peak"], "filtered");
+  BendSpec raw = spec;
+  raw.raw_peak = true;
+  const BendResult rr = run_bend(raw);
+  EXPECT_DOUBLE_EQ(rr.f_max, r.f_max_raw);  // the same run otherwise (deterministic)
+  EXPECT_DOUBLE_EQ(rr.filtered.force, r.filtered.force);
+}
+
+// Restitution 1 at every contact leaves no contact dashpot: every pair's damping coefficient is zero.
+TEST(BendTest, ElasticContactsHaveNoDashpots) {
+  const dem::StalkModel elastic = dem::build_stalk(with_elastic_contacts(small_spec().stalk));
+  const dem::StalkModel plain = dem::build_stalk(small_spec().stalk);
+  for (const auto& c : elastic.model->pair) EXPECT_EQ(c.damping, 0.0);
+  int damped = 0;
+  for (const auto& c : plain.model->pair) damped += c.damping != 0.0;
+  EXPECT_GT(damped, 0);
 }
 
 // A stalk that fails ends its run once the force has stayed below half its peak for stop_after_failure of travel,
