@@ -43,11 +43,7 @@ lab::BendResult run_one(const lab::BendSpec& spec, const char* label, const lab:
 int run_bend_command(const BendOptions& opt) {
   if (opt.threads > 0) omp_set_num_threads(opt.threads);
   const fs::path out = opt.out;
-  if (opt.check_mass_scaling && !(opt.spec.stalk.fine_mass_scaling > 0.0)) {
-    std::fprintf(stderr, "stalklab: error: --check-mass-scaling needs a fine zone with mass scaling "
-                         "(--fine-mass-scaling > 0, or [fine_zone] mass_scaling in the stalk file)\n");
-    return 2;
-  }
+  if (refuse_mass_scaling_check(opt.check_mass_scaling, opt.spec.stalk)) return 2;
   ensure_directory(out);
   const lab::BendSpec& spec = opt.spec;
   print_stalk(spec.stalk, opt.stalk_source);
@@ -59,10 +55,8 @@ int run_bend_command(const BendOptions& opt) {
               r.deflection_at_f_max * 1e3, spec.raw_peak ? "raw" : "filtered");
   std::printf("sigma_c = %.3f MPa = 8 F L3 / (pi D^3), L3 %.0f mm   (paper: 6.75 MPa)\n", r.sigma_c * 1e-6,
               spec.rig.span * 1e3);
-  std::printf("peaks: filtered %.3f N (%s), raw %.3f N (the largest single-step sample) at %.2f mm\n",
-              r.filtered.force,
-              lab::peak_filter_description(spec.peak_filter_window, spec.stroke, spec.curve_points).c_str(),
-              r.f_max_raw, r.deflection_at_f_max_raw * 1e3);
+  print_peaks(r.filtered, lab::peak_filter_description(spec.peak_filter_window, spec.stroke, spec.curve_points),
+              r.f_max_raw, r.deflection_at_f_max_raw);
   print_bonds(r.utilisation_at_f_max, r.broken_bonds, r.broken_by_mode);
   std::printf("\n");  // ends print_bonds' line
   if (r.stopped_at_failure)

@@ -47,11 +47,7 @@ lab::ShearResult run_one(const lab::ShearSpec& spec, const char* label, const la
 int run_shear_command(const ShearOptions& opt) {
   if (opt.threads > 0) omp_set_num_threads(opt.threads);
   const fs::path out = opt.out;
-  if (opt.check_mass_scaling && !(opt.spec.stalk.fine_mass_scaling > 0.0)) {
-    std::fprintf(stderr, "stalklab: error: --check-mass-scaling needs a fine zone with mass scaling "
-                         "(--fine-mass-scaling > 0, or [fine_zone] mass_scaling in the stalk file)\n");
-    return 2;
-  }
+  if (refuse_mass_scaling_check(opt.check_mass_scaling, opt.spec.stalk)) return 2;
   ensure_directory(out);
   const lab::ShearSpec& spec = opt.spec;
   print_stalk(spec.stalk, opt.stalk_source);
@@ -61,10 +57,8 @@ int run_shear_command(const ShearOptions& opt) {
   print_run_stats(r.dt, r.time_step, static_cast<long long>(r.steps), r.threads, r.wall_s, r.kinetic_to_work_max);
   std::printf("F_max  = %.3f N at %.2f mm of blade travel, %s peak   (paper: %.2f N measured)\n", r.f_max,
               r.travel_at_f_max * 1e3, spec.raw_peak ? "raw" : "filtered", lab::kPaperShearForce);
-  std::printf("peaks: filtered %.3f N (%s), raw %.3f N (the largest single-step sample) at %.2f mm\n",
-              r.filtered.force,
-              lab::peak_filter_description(spec.peak_filter_window, spec.stroke, spec.curve_points).c_str(),
-              r.f_max_raw, r.travel_at_f_max_raw * 1e3);
+  print_peaks(r.filtered, lab::peak_filter_description(spec.peak_filter_window, spec.stroke, spec.curve_points),
+              r.f_max_raw, r.travel_at_f_max_raw);
   std::printf("energy = %.3f mJ (blade work over the stroke)\n", r.energy * 1e3);
   if (r.severed)
     std::printf("severed at %.2f mm of travel (t = %.4f s)\n", r.travel_at_severance * 1e3, r.time_at_severance);

@@ -44,6 +44,18 @@ void print_run_stats(double dt, const dem::TimeStepReport& time_step, long long 
               kinetic_to_work_max < lab::kQuasiStaticBound ? "within" : "ABOVE", lab::kQuasiStaticBound);
 }
 
+void print_peaks(const lab::FilteredPeak& filtered, const std::string& filter, double raw_force, double raw_travel) {
+  std::printf("peaks: filtered %.3f N (%s), raw %.3f N (the largest single-step sample) at %.2f mm\n",
+              filtered.force, filter.c_str(), raw_force, raw_travel * 1e3);
+}
+
+bool refuse_mass_scaling_check(bool asked, const dem::StalkSpec& stalk) {
+  if (!asked || stalk.fine_mass_scaling > 0.0) return false;
+  std::fprintf(stderr, "stalklab: error: --check-mass-scaling needs a fine zone with mass scaling "
+                       "(--fine-mass-scaling > 0, or [fine_zone] mass_scaling in the stalk file)\n");
+  return true;
+}
+
 nlohmann::json mass_scaling_check(double scaling, double f_max, long long steps, double wall_s, double half_f_max,
                                   long long half_steps, double half_wall_s, double half_kinetic_to_work) {
   const double change = (half_f_max - f_max) / f_max;

@@ -24,6 +24,10 @@ void print_stalk(const dem::StalkSpec& stalk, const std::string& source);
 // After a run: the time step and its terms, steps, threads, wall time and the quasi-static check.
 void print_run_stats(double dt, const dem::TimeStepReport& time_step, long long steps, int threads, double wall_s,
                      double kinetic_to_work_max);
+// The "peaks:" line: the filtered peak with its filter, the raw one with its travel.
+void print_peaks(const lab::FilteredPeak& filtered, const std::string& filter, double raw_force, double raw_travel);
+// --check-mass-scaling on a stalk without mass scaling: prints why on stderr and returns true (exit with 2).
+bool refuse_mass_scaling_check(bool asked, const dem::StalkSpec& stalk);
 // The selective mass-scaling check (DESIGN.md, quasi-static tests): the run with mass scaling f against its rerun
 // with f / 2; prints the change in F_max and the cost of each, and returns the summary.json entry.
 nlohmann::json mass_scaling_check(double scaling, double f_max, long long steps, double wall_s, double half_f_max,

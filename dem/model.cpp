@@ -186,7 +186,6 @@ std::shared_ptr<const Model> ModelBuilder::build() const {
     if (group_[i] >= m.groups.size()) throw std::invalid_argument("particle group index out of range");
   }
   m.materials = materials_;
-  m.density_scale = density_scale_;
   m.pair.resize(static_cast<std::size_t>(nm) * nm);
   for (int a = 0; a < nm; ++a)
     for (int b = 0; b < nm; ++b) {

@@ -53,7 +53,6 @@ struct Model {
   // ---- materials and the symmetric interaction table (n_materials^2, row-major) ----
   std::vector<Material> materials;
   std::vector<ContactCoefficients> pair;  // pair[a * n_materials + b]
-  double density_scale = 1.0;             // mass scaling factor applied to all particles [-] (>= 1)
 
   // ---- bonds (n_bonds) ----
   // Bonds of the same population and radius share one entry of bond_types (a small table that stays in cache),

@@ -85,9 +85,8 @@ BendResult run_bend(const BendSpec& spec, const BendProgress& progress, const St
   const std::int64_t total = run_stroke(sim, profile, driver, spec.curve_points, sample, report, on_step);
   res.steps = total;
   res.travel_end = res.curve.empty() ? 0.0 : res.curve.back().deflection;
-  std::vector<double> travel, force_mean;
-  for (const CurvePoint& p : res.curve) travel.push_back(p.deflection), force_mean.push_back(p.force_mean);
-  res.filtered = filtered_peak(travel, force_mean, spec.peak_filter_window);
+  res.filtered =
+      filtered_peak_of(res.curve, [](const CurvePoint& p) { return p.deflection; }, spec.peak_filter_window);
   res.f_max = spec.raw_peak ? res.f_max_raw : res.filtered.force;
   res.deflection_at_f_max = spec.raw_peak ? res.deflection_at_f_max_raw : res.filtered.travel;
   res.sigma_c = bending_strength(res.f_max, spec.rig.span, spec.stalk.diameter);

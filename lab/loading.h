@@ -105,12 +105,19 @@ void record_run_end(Result& r, const dem::Simulation& sim, double stroke, double
 // sample interval (StrokeSample::force_mean), then a centred moving average over `window` of travel [m]. A load
 // cell reads the same way (its electronics average; Instron and texture analysers sample at 0.1-1 kHz), and the
 // filter takes out the ringing of the stalk's first modes (~1 ms) and the contact chatter that a raw sample can
-// catch at its crest. Returns the peak and sets *at to its travel. Needs travel ascending.
+// catch at its crest. Returns the peak and its travel. Needs travel ascending.
 struct FilteredPeak {
   double force = 0.0;    // [N]
   double travel = 0.0;   // [m]
 };
 FilteredPeak filtered_peak(const std::vector<double>& travel, const std::vector<double>& force_mean, double window);
+// The same for a protocol's curve: points with force_mean, travel_of(point) their travel [m].
+template <class Point, class TravelOf>
+FilteredPeak filtered_peak_of(const std::vector<Point>& curve, TravelOf travel_of, double window) {
+  std::vector<double> travel, force_mean;
+  for (const Point& p : curve) travel.push_back(travel_of(p)), force_mean.push_back(p.force_mean);
+  return filtered_peak(travel, force_mean, window);
+}
 inline constexpr double kPeakFilterWindow = 0.1e-3;  // [m] of tool travel (1 ms at 0.1 m/s)
 // The filter in words, for summary.json.
 std::string peak_filter_description(double window, double stroke, int points);

@@ -152,9 +152,7 @@ ShearResult run_shear(const ShearSpec& spec, const ShearObserver& observer) {
   res.steps = run_stroke(sim, profile, driver, spec.curve_points, sample, report, observer.step);
   res.energy = sim.mesh_work(rig.blade);
   res.travel_end = res.curve.empty() ? 0.0 : res.curve.back().travel;
-  std::vector<double> travel, force_mean;
-  for (const ShearPoint& p : res.curve) travel.push_back(p.travel), force_mean.push_back(p.force_mean);
-  res.filtered = filtered_peak(travel, force_mean, spec.peak_filter_window);
+  res.filtered = filtered_peak_of(res.curve, [](const ShearPoint& p) { return p.travel; }, spec.peak_filter_window);
   res.f_max = spec.raw_peak ? res.f_max_raw : res.filtered.force;
   res.travel_at_f_max = spec.raw_peak ? res.travel_at_f_max_raw : res.filtered.travel;
   record_run_end(res, sim, spec.stroke, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
