@@ -9,6 +9,7 @@
 #include "apps/commands.h"
 #include "apps/output.h"
 #include "apps/protocol_output.h"
+#include "common/units.h"
 
 namespace stalklab::app {
 namespace fs = std::filesystem;
@@ -28,7 +29,7 @@ lab::ShearResult run_one(const lab::ShearSpec& spec, const char* label, const la
   std::printf("%s: blade %.3f m/s (ramped over the first %.2f mm), stroke %.1f mm, wedge %.0f deg, thickness "
               "%.2f mm, mass scaling x%g, local damping %.2f, bond torque feedback %s\n",
               label, spec.blade_speed, spec.effective_ramp() * 1e3, spec.stroke * 1e3,
-              spec.rig.blade.wedge_angle * 180.0 / 3.14159265358979323846, spec.rig.blade.thickness * 1e3,
+              units::degrees(spec.rig.blade.wedge_angle), spec.rig.blade.thickness * 1e3,
               spec.stalk.density_scale, spec.local_damping, spec.bond_torque_feedback ? "on" : "off");
   std::fflush(stdout);
   lab::ShearObserver obs;

@@ -5,6 +5,7 @@
 
 #include "apps/output.h"
 #include "dem/constants.h"
+#include "common/units.h"
 
 namespace stalklab::app {
 
@@ -30,7 +31,7 @@ void print_stalk(const dem::StalkSpec& s, const std::string& source) {
                 "x %.4g\n", s.rind_thickness * 1e3, s.rind_stiffness_factor, s.rind_strength_factor);
   if (s.has_axial_bonds())
     std::printf("axial bonds (within %.3g deg of the stalk axis): k_n x %.4g; sigma_max x %.4g\n",
-                s.axial_bond_angle * 180.0 / dem::kPi, s.axial_normal_stiffness_factor,
+                units::degrees(s.axial_bond_angle), s.axial_normal_stiffness_factor,
                 s.axial_tensile_strength_factor);
   std::fflush(stdout);
 }

@@ -1,9 +1,11 @@
 // Named physical and numerical constants of the engine. No literal of this kind appears inside a force law.
 #pragma once
 
+#include "common/units.h"
+
 namespace stalklab::dem {
 
-inline constexpr double kPi = 3.14159265358979323846;
+inline constexpr double kPi = units::kPi;
 
 // EDEM Hertz–Mindlin damping prefactor 2*sqrt(5/6) (EDEM Theory Reference Guide; Tsuji et al. 1992).
 inline constexpr double kHertzDampingFactor = 1.8257418583505538;  // 2 * sqrt(5/6)

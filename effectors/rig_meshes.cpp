@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "geometry/mesh_loader.h"
+#include "common/units.h"
 
 namespace stalklab::effectors {
 namespace {
@@ -110,7 +111,7 @@ geometry::ScissorParams scissor_params(const CutterBladeParams& c) {
 std::string degrees(double radians) {
   std::ostringstream s;
   s.imbue(std::locale::classic());
-  s << std::setprecision(12) << radians * 180.0 / std::numbers::pi;
+  s << std::setprecision(12) << units::degrees(radians);
   return s.str();
 }
 
@@ -249,7 +250,7 @@ std::string rig_mesh_command_options(const RigMeshParams& p) {
     << mm(p.support_radius) << " --support-length-mm " << mm(p.support_length) << " --support-segments "
     << p.support_segments << " --blade-width-mm " << mm(p.blade_width) << " --blade-height-mm "
     << mm(p.blade_height) << " --blade-thickness-mm " << mm(p.blade_thickness) << " --wedge-angle-deg "
-    << p.wedge_angle * 180.0 / std::numbers::pi << " --edge-radius-mm " << mm(p.edge_radius)
+    << units::degrees(p.wedge_angle) << " --edge-radius-mm " << mm(p.edge_radius)
     << " --edge-segments " << p.edge_segments << " --shear-support-length-mm " << mm(p.shear_support.length)
     << " --shear-support-width-mm " << mm(p.shear_support.width) << " --shear-support-thickness-mm "
     << mm(p.shear_support.thickness) << " --slot-width-mm " << mm(p.shear_support.slot_width);

@@ -25,6 +25,7 @@
 #include "geometry/blade_generators.h"
 #include "geometry/mesh_generators.h"
 #include "geometry/triangle_mesh.h"
+#include "common/units.h"
 
 namespace stalklab::effectors {
 
@@ -50,16 +51,16 @@ struct CutterBladeParams {
   double width = 10e-3;                                            // [m] > 0, edge length along y
   double height = 15e-3;                                           // [m] top face above the edge's lowest point
   double thickness = 0.5e-3;                                       // [m] > 0, along x
-  double wedge_angle = 30.0 * std::numbers::pi / 180.0;            // [rad] included bevel angle (the scissors':
+  double wedge_angle = units::radians(30.0);            // [rad] included bevel angle (the scissors':
                                                                    //     single bevel, inner face to bevel)
   double blunt_edge_radius = 0.1e-3;                               // [m] straight_blunt_r0.1mm's edge radius
   int edge_segments = 8;                                           // [-] >= 1, facets across the rounded edge
-  double sliding_angle = 30.0 * std::numbers::pi / 180.0;          // [rad] inclined_30deg, in [0, 75 deg]
-  double notch_angle = 60.0 * std::numbers::pi / 180.0;            // [rad] vnotch_60deg, in (0, pi)
+  double sliding_angle = units::radians(30.0);          // [rad] inclined_30deg, in [0, 75 deg]
+  double notch_angle = units::radians(60.0);            // [rad] vnotch_60deg, in (0, pi)
   double serration_pitch = 1e-3;                                   // [m] serrated_1mm, tip to tip
   double serration_depth = 0.5e-3;                                 // [m] serrated_1mm, gullet above the tips
   double scissor_gap = 0.05e-3;                                    // [m] >= 0, between the scissor inner faces
-  double scissor_opening_angle = 60.0 * std::numbers::pi / 180.0;  // [rad] the pair as written (open); pivot at
+  double scissor_opening_angle = units::radians(60.0);  // [rad] the pair as written (open); pivot at
                                                                    //     the edges' end (0, -width/2, 0)
   geometry::AnvilParams anvil{20e-3, 16e-3, 5e-3, -4e-3};          // under straight_30deg: top 4 mm below the
                                                                    //     edge (the 3.68 mm stalk fits)
@@ -84,7 +85,7 @@ struct RigMeshParams {
   double blade_width = 20e-3;         // [m] > 0, edge length along y
   double blade_height = 15e-3;        // [m] along z, above the bevel
   double blade_thickness = 0.3e-3;    // [m] > 0, along x
-  double wedge_angle = 20.0 * std::numbers::pi / 180.0;  // [rad] in (0, pi), included bevel angle
+  double wedge_angle = units::radians(20.0);  // [rad] in (0, pi), included bevel angle
   double edge_radius = 0.01e-3;       // [m] >= 0, edge rounding (0 = sharp)
   int edge_segments = 8;              // [-] >= 1, facets across the edge arc
   // Shear support.

@@ -7,13 +7,14 @@
 #include <string>
 #include <utility>
 #include <vector>
+#include "common/units.h"
 
 namespace stalklab::geometry {
 namespace {
 
 using Profile = std::vector<Eigen::Vector2d>;  // [m] (x, z) points of a convex section, counter-clockwise
 
-constexpr double kMaxSlidingAngle = 75.0 * std::numbers::pi / 180.0;  // [rad] steeper edges are mostly slope
+constexpr double kMaxSlidingAngle = units::radians(75.0);  // [rad] steeper edges are mostly slope
 // Most teeth a serrated blade may have (width / pitch): a bound on the mesh size against a mistyped pitch.
 constexpr double kMaxTeeth = 10000.0;
 

@@ -27,6 +27,7 @@
 
 #include "geometry/mesh_generators.h"
 #include "geometry/triangle_mesh.h"
+#include "common/units.h"
 
 namespace stalklab::geometry {
 
@@ -36,7 +37,7 @@ struct BladeProfileParams {
   double height = 15e-3;                               // [m] z of the flat top face (the edge's lowest point is
                                                        //     z = 0); > the edge's rise + the bevel height
   double thickness = 0.5e-3;                           // [m] > 0, along x
-  double wedge_angle = 30.0 * std::numbers::pi / 180;  // [rad] included angle of the bevel: in (0, pi) for the
+  double wedge_angle = units::radians(30.0);  // [rad] included angle of the bevel: in (0, pi) for the
                                                        //     symmetric bevel, (0, pi/2] for a scissor's single one
   double edge_radius = 0.0;                            // [m] >= 0, rounding of the edge (0 = sharp), tangent to
                                                        //     the bevel faces; below the size that leaves no bevel
@@ -55,14 +56,14 @@ TriangleMesh make_straight_blade(const BladeProfileParams& params);
 // y-z plane, e(y) = (y + width/2) tan(sliding_angle); its lowest point is the end at y = -width/2. Pushed along
 // -z, each point of the edge meets the stalk while the edge slides across it along its own direction.
 struct InclinedBladeParams : BladeProfileParams {
-  double sliding_angle = 30.0 * std::numbers::pi / 180;  // [rad] in [0, 75 deg]; 0 is the straight blade
+  double sliding_angle = units::radians(30.0);  // [rad] in [0, 75 deg]; 0 is the straight blade
 };
 TriangleMesh make_inclined_blade(const InclinedBladeParams& params);
 
 // V-notch blade: the edge is a V of included `notch_angle` with its apex at y = 0, z = 0, rising
 // symmetrically to both ends, e(y) = |y| / tan(notch_angle / 2); the stalk is caught in the V.
 struct VNotchBladeParams : BladeProfileParams {
-  double notch_angle = 60.0 * std::numbers::pi / 180;  // [rad] in (0, pi)
+  double notch_angle = units::radians(60.0);  // [rad] in (0, pi)
 };
 TriangleMesh make_vnotch_blade(const VNotchBladeParams& params);
 
@@ -89,7 +90,7 @@ double blade_edge_z(const SerratedBladeParams& params, double y);
 // A turn of the upper blade by opening_angle/2 about -x through the pivot (the lower's about +x) closes them.
 struct ScissorParams : BladeProfileParams {
   double gap = 0.05e-3;                                  // [m] >= 0, between the inner faces (along x)
-  double opening_angle = 60.0 * std::numbers::pi / 180;  // [rad] in [0, pi/2], between the two edges
+  double opening_angle = units::radians(60.0);  // [rad] in [0, pi/2], between the two edges
   double pivot_offset = 0.0;                             // [m] >= 0, from the edge's end (y = -width/2) to the
                                                          //     pivot, along -y
 };

@@ -26,6 +26,7 @@
 #include <Eigen/Core>
 
 #include "geometry/triangle_mesh.h"
+#include "common/units.h"
 
 namespace stalklab::geometry {
 
@@ -76,7 +77,7 @@ struct ShearBladeParams {
   double width = 30e-3;                                // [m] > 0, edge length along y
   double height = 15e-3;                               // [m] along z from the edge to the top; above the bevel
   double thickness = 0.3e-3;                           // [m] > 0, along x
-  double wedge_angle = 20.0 * std::numbers::pi / 180;  // [rad] in (0, pi), included angle of the bevel faces
+  double wedge_angle = units::radians(20.0);  // [rad] in (0, pi), included angle of the bevel faces
   double edge_radius = 0.0;                            // [m] >= 0, below the point where the arc fills the wedge
   int edge_segments = 8;                               // [-] >= 1, facets across the edge arc (if edge_radius > 0)
   int width_segments = 1;                              // [-] >= 1, subdivisions along y

@@ -6,6 +6,7 @@
 
 #include "dem/bond_law.h"
 #include "dem/constants.h"
+#include "common/units.h"
 
 namespace stalklab::lab {
 
@@ -153,7 +154,7 @@ nlohmann::json stalk_json(const dem::StalkSpec& spec, const dem::StalkStats& sta
           {"rind_thickness_m", spec.rind_thickness},
           {"rind_bond_stiffness_factor", spec.rind_stiffness_factor},
           {"rind_bond_strength_factor", spec.rind_strength_factor},
-          {"axial_bond_angle_deg", spec.axial_bond_angle * 180.0 / dem::kPi},
+          {"axial_bond_angle_deg", units::degrees(spec.axial_bond_angle)},
           {"axial_bond_normal_stiffness_factor", spec.axial_normal_stiffness_factor},
           {"axial_bond_tensile_strength_factor", spec.axial_tensile_strength_factor}};
   if (spec.has_fine_zone())

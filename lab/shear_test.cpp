@@ -8,6 +8,7 @@
 #include <limits>
 #include <memory>
 #include <stdexcept>
+#include "common/units.h"
 
 namespace stalklab::lab {
 namespace {
@@ -207,7 +208,7 @@ nlohmann::json ShearResult::summary(const ShearSpec& spec) const {
                                                                   : nlohmann::json(nullptr);
   j["blade"] = {{"width_m", spec.rig.blade.width},
                 {"thickness_m", spec.rig.blade.thickness},
-                {"wedge_angle_deg", spec.rig.blade.wedge_angle * 180.0 / 3.14159265358979323846},
+                {"wedge_angle_deg", units::degrees(spec.rig.blade.wedge_angle)},
                 {"edge_radius_m", spec.rig.blade.edge_radius},
                 {"slot_m", spec.rig.slot}};
   j["stalk"] = stalk_json(spec.stalk, stalk);

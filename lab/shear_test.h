@@ -18,6 +18,7 @@
 #include "geometry/mesh_generators.h"
 #include "lab/loading.h"
 #include "lab/severance.h"
+#include "common/units.h"
 
 namespace stalklab::lab {
 
@@ -35,7 +36,7 @@ struct ShearRigSpec {
     b.width = 10e-3;               // covers the stalk (3.68 mm) with margin
     b.height = 8e-3;
     b.thickness = 0.3e-3;          // razor blade
-    b.wedge_angle = 20.0 * 3.14159265358979323846 / 180.0;
+    b.wedge_angle = units::radians(20.0);
     b.edge_radius = 0.0;
     return b;
   }

@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "render/snapshot.h"
+#include "common/units.h"
 
 namespace stalklab::render {
 
@@ -39,7 +40,7 @@ Eigen::Matrix4d perspective(double fov_y_rad, double aspect, double near_m, doub
 Eigen::Matrix4d CameraView::view() const { return look_at(eye, target, up); }
 
 Eigen::Matrix4d CameraView::projection() const {
-  return perspective(fov_y_deg * std::numbers::pi / 180.0, aspect(), near_m, far_m);
+  return perspective(units::radians(fov_y_deg), aspect(), near_m, far_m);
 }
 
 bool CameraView::project(const Eigen::Vector3d& p, Eigen::Vector2d& pixel, double* depth) const {
@@ -147,7 +148,7 @@ CameraView resolve_camera(const Snapshot& s, const RenderSettings& settings) {
   cam.width = settings.width;
   cam.height = settings.height;
   cam.fov_y_deg = settings.fov_deg;
-  const double tan_v = std::tan(0.5 * settings.fov_deg * std::numbers::pi / 180.0);
+  const double tan_v = std::tan(0.5 * units::radians(settings.fov_deg));
   const double tan_h = tan_v * cam.aspect();
   if (settings.camera == CameraPreset::kFree) {
     cam.eye = settings.eye;

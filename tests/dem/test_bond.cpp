@@ -7,6 +7,7 @@
 #include "dem/constants.h"
 #include "dem/simulation.h"
 #include "tests/dem/test_support.h"
+#include "common/units.h"
 
 namespace stalklab::dem {
 namespace {
@@ -199,8 +200,8 @@ TEST(Bond, ADirectionPopulationSelectsBondsWithinItsConeOfTheAxis) {
   BondParams fibre = base, rind_fibre = base;
   fibre.tensile_strength = 8e6;
   rind_fibre.tensile_strength = 16e6;
-  b.bond_direction(m, {2, 0, 0}, 30.0 * kPi / 180.0, fibre);
-  b.bond_direction(m, {1, 0, 0}, 30.0 * kPi / 180.0, rind_fibre, rind);
+  b.bond_direction(m, {2, 0, 0}, units::radians(30.0), fibre);
+  b.bond_direction(m, {1, 0, 0}, units::radians(30.0), rind_fibre, rind);
   EXPECT_THROW(b.bond_direction(m, {0, 0, 0}, 0.5, fibre), std::invalid_argument);
   EXPECT_THROW(b.bond_direction(m, {1, 0, 0}, 2.0, fibre), std::invalid_argument);
   const auto model = b.build();

@@ -15,6 +15,7 @@
 #include "dem/stalk_builder.h"
 #include "lab/three_point_rig.h"
 #include "tests/dem/test_support.h"
+#include "common/units.h"
 
 namespace stalklab::dem {
 namespace {
@@ -201,7 +202,7 @@ TEST(Engine, RayleighTermMatchesTheFormula) {
   const StalkModel stalk = build_stalk(StalkSpec{});
   const TimeStepReport r = critical_time_step(*stalk.model, {}, TimeStepPolicy{});
   const double g = 3.25e8 / (2.0 * 1.26);
-  const double expected = 0.2 * 3.14159265358979 * 0.2e-3 * std::sqrt(867.5 / g) / (0.1631 * 0.26 + 0.8766);
+  const double expected = 0.2 * units::kPi * 0.2e-3 * std::sqrt(867.5 / g) / (0.1631 * 0.26 + 0.8766);
   EXPECT_NEAR(r.rayleigh / expected, 1.0, 1e-9);
 }
 
@@ -277,7 +278,7 @@ TEST(StalkBuilder, AxialBondsAreThoseWithinTheConeAndCarryTheAxialFactors) {
   spec.packing = Packing::kRandomDense;
   spec.length = 6e-3;
   const StalkModel plain = build_stalk(spec);
-  spec.axial_bond_angle = 30.0 * kPi / 180.0;
+  spec.axial_bond_angle = units::radians(30.0);
   spec.axial_normal_stiffness_factor = 4.0;
   spec.axial_tensile_strength_factor = 3.0;
   spec.rind_strength_factor = 2.0;

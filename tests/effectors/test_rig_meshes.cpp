@@ -10,12 +10,13 @@
 #include "effectors/rig_meshes.h"
 #include "geometry/mesh_loader.h"
 #include "tests/effectors/effectors_test_util.h"
+#include "common/units.h"
 
 namespace stalklab::effectors {
 namespace {
 
 namespace fs = std::filesystem;
-constexpr double kDeg = std::numbers::pi / 180.0;
+constexpr double kDeg = units::kDegree;
 
 double signed_volume(const geometry::TriangleMesh& mesh) {
   double six_v = 0.0;

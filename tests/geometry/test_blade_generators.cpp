@@ -15,12 +15,13 @@
 
 #include "geometry/blade_generators.h"
 #include "tests/geometry/geometry_test_util.h"
+#include "common/units.h"
 
 namespace stalklab::geometry {
 namespace {
 
 using test::signed_volume;
-constexpr double kDeg = std::numbers::pi / 180.0;
+constexpr double kDeg = units::kDegree;
 
 // Closed and consistently wound, checked edge by edge: every directed edge (i, j) appears once and its reverse
 // (j, i) once; nothing degenerate or unreferenced (validate), and positive volume (outward normals).

@@ -8,6 +8,7 @@
 #include "geometry/sphere_triangle.h"
 #include "geometry/triangle_bvh.h"
 #include "tests/geometry/geometry_test_util.h"
+#include "common/units.h"
 
 namespace stalklab::geometry {
 namespace {
@@ -150,7 +151,7 @@ TEST(MeshGenerators, SharpShearBladeGeometry) {
   p.width = 24e-3;
   p.height = 10e-3;
   p.thickness = 0.4e-3;
-  p.wedge_angle = 25.0 * std::numbers::pi / 180.0;
+  p.wedge_angle = units::radians(25.0);
   p.edge_radius = 0.0;
   const TriangleMesh m = make_shear_blade(p);
   expect_clean_solid(m, "sharp blade");
@@ -181,7 +182,7 @@ TEST(MeshGenerators, RoundedShearBladeGeometry) {
     ShearBladeParams p;
     p.thickness = 0.5e-3;
     p.height = 8e-3;
-    p.wedge_angle = 30.0 * std::numbers::pi / 180.0;
+    p.wedge_angle = units::radians(30.0);
     p.edge_radius = 20e-6;
     p.edge_segments = segments;
     p.width_segments = 3;

@@ -8,6 +8,7 @@
 #include "geometry/mesh_generators.h"
 #include "geometry/sphere_triangle.h"
 #include "geometry/triangle_bvh.h"
+#include "common/units.h"
 
 namespace stalklab::geometry {
 namespace {
@@ -226,7 +227,7 @@ TriangleMesh wedge(double half_angle, double width, double face_length) {
 }
 
 TEST(Contacts, SpherePressedOnAWedgeEdgeHasOneContact) {
-  const double half = 10.0 * std::numbers::pi / 180.0;
+  const double half = units::radians(10.0);
   World w(wedge(half, 10e-3, 3e-3));
   const double r = 0.5e-3, depth = 0.05e-3;
   // Straight below the edge, at several places along it (the edge is one mesh edge shared by two triangles,
@@ -291,7 +292,7 @@ TEST(Contacts, SpherePressedOnABladeEdgeHasOneContact) {
 TEST(Contacts, ConcaveGrooveKeepsTwoContacts) {
   // A V-groove (two faces meeting at a concave edge) holds a sphere touching both faces: two contacts, and
   // the merge rules must not swallow one.
-  const double half = 30.0 * std::numbers::pi / 180.0;
+  const double half = units::radians(30.0);
   TriangleMesh groove = wedge(half, 10e-3, 3e-3);
   groove.flip_winding();  // inside of the wedge is now "outside": a groove seen from +z
   World w(std::move(groove));

@@ -11,6 +11,7 @@
 #include "render/demo_scene.h"
 #include "render/renderer.h"
 #include "tests/render/render_test_util.h"
+#include "common/units.h"
 
 namespace stalklab::render {
 namespace {
@@ -181,7 +182,7 @@ TEST(RenderGl, ASphereLandsOnItsProjectedPixel) {
     const Eigen::Vector3d e = st.eye, f = (st.target - st.eye).normalized();
     const Eigen::Vector3d side = f.cross(st.up).normalized(), u = side.cross(f);
     const Eigen::Vector3d d = p.cast<double>() - e;
-    const double depth = d.dot(f), t = std::tan(0.5 * st.fov_deg * std::numbers::pi / 180.0);
+    const double depth = d.dot(f), t = std::tan(0.5 * units::radians(st.fov_deg));
     const double ndc_x = d.dot(side) / depth / (t * 640.0 / 480.0), ndc_y = d.dot(u) / depth / t;
     EXPECT_NEAR(expected.x(), (ndc_x + 1) * 320.0, 1e-9);
     EXPECT_NEAR(expected.y(), (1 - ndc_y) * 240.0, 1e-9);

@@ -11,6 +11,7 @@
 #include "render/render_settings.h"
 #include "render/snapshot.h"
 #include "tests/render/render_test_util.h"
+#include "common/units.h"
 
 namespace stalklab::render {
 namespace {
@@ -110,7 +111,7 @@ TEST(RenderCamera, MatricesMatchTheClosedForm) {
       0, -1, 0, -0.1,      //
       0, 0, 0, 1;
   EXPECT_LT((v - expected).cwiseAbs().maxCoeff(), 1e-15) << v;
-  const double fov = 60.0 * std::numbers::pi / 180.0, f = 1.0 / std::tan(fov / 2);
+  const double fov = units::radians(60.0), f = 1.0 / std::tan(fov / 2);
   const Eigen::Matrix4d p = perspective(fov, 2.0, 0.01, 1.0);
   EXPECT_NEAR(p(0, 0), f / 2.0, 1e-15);
   EXPECT_NEAR(p(1, 1), f, 1e-15);
@@ -138,7 +139,7 @@ TEST(RenderCamera, ProjectMapsTheTargetToTheImageCentreAndUpToUp) {
   EXPECT_LT(depth, 1.0);
   // A point 1 cm above the target at distance 0.1 m: tan = 0.1, pixels = 0.1 / tan(20 deg) * 240 above centre.
   ASSERT_TRUE(c.project(c.target + Eigen::Vector3d(0, 0, 0.01), px));
-  EXPECT_NEAR(px.y(), 240.0 - 0.1 / std::tan(20.0 * std::numbers::pi / 180.0) * 240.0, 1e-6);
+  EXPECT_NEAR(px.y(), 240.0 - 0.1 / std::tan(units::radians(20.0)) * 240.0, 1e-6);
   // +x appears to the right in this view.
   ASSERT_TRUE(c.project(c.target + Eigen::Vector3d(0.01, 0, 0), px));
   EXPECT_GT(px.x(), 320.0);
