@@ -4,9 +4,15 @@ add_library(stalklab::runner ALIAS stalklab_runner)
 target_link_libraries(stalklab_runner PUBLIC stalklab::lab PRIVATE stalklab::options tomlplusplus::tomlplusplus
                       nlohmann_json::nlohmann_json)
 
+# The command line's option-field pairs (apps/cli.h): a library so that tests parse command lines as main does.
+add_library(stalklab_cli cli_protocols.cpp cli_studies.cpp)
+add_library(stalklab::cli ALIAS stalklab_cli)
+target_link_libraries(stalklab_cli PUBLIC stalklab::runner stalklab::lab stalklab::effectors stalklab::render stalklab::bench
+                      CLI11::CLI11 PRIVATE stalklab::options)
+
 add_executable(stalklab main.cpp cmd_bend.cpp cmd_shear.cpp cmd_bench.cpp protocol_output.cpp cmd_mesh.cpp cmd_crosscheck.cpp
                frames.cpp cmd_calibrate.cpp cmd_pick.cpp)
-target_link_libraries(stalklab PRIVATE stalklab::runner stalklab::lab stalklab::effectors stalklab::render stalklab::bench stalklab::dem CLI11::CLI11
+target_link_libraries(stalklab PRIVATE stalklab::cli stalklab::runner stalklab::lab stalklab::effectors stalklab::render stalklab::bench stalklab::dem CLI11::CLI11
                       nlohmann_json::nlohmann_json stalklab::options)
 # The tool sits at build/stalklab.
 set_target_properties(stalklab PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -1,0 +1,238 @@
+// The options of the run commands: bend, shear, pick, compare, sweep (apps/cli.h).
+#include <cstdint>
+#include <string>
+
+#include "apps/cli.h"
+#include "lab/stalk_params.h"
+
+namespace stalklab::app {
+namespace {
+
+// A stalk centre typed in mm with -1 for "mid-length" (any negative value in metres means the same).
+constexpr Unit kCentreMillimetres{units::mm, [](double m) { return m < 0.0 ? -1.0 : units::to_mm(m); }};
+
+// The damping, contact and peak options that bend and shear share (lab::BendSpec, lab::ShearSpec).
+template <class Spec>
+void add_loading_options(CLI::App* cmd, Spec& spec, FieldOptions<Spec>& fields) {
+  cmd->add_option("--local-damping", spec.local_damping, "Cundall local damping alpha in [0, 1)")
+      ->capture_default_str()->check(CLI::Range(0.0, 0.99));
+  cmd->add_flag("--elastic-contacts", spec.elastic_contacts,
+                "restitution 1 at every contact (no contact dashpots; for rate studies)");
+  fields.number(cmd, "--peak-filter-mm", kMillimetres, STALKLAB_FIELD(peak_filter_window), spec,
+                "filtered peak: centred moving average over this much tool travel [mm] (0: interval means only)")
+      ->check(CLI::Range(0.0, 5.0));
+  cmd->add_flag("--raw-peak", spec.raw_peak,
+                "F_max from the raw samples instead of the filtered peak (the protocol before the filter)");
+  cmd->add_option("--dt-s", spec.dt,
+                  "time step [s] (0: automatic, the stable limit; a larger one is refused with the numbers)")
+      ->capture_default_str()->check(CLI::Range(0.0, 1e-3));
+}
+
+void add_feedback_option(CLI::App* cmd, std::string& feedback) {
+  cmd->add_option("--torque-feedback", feedback, "apply bond moments to the particles: on | off (EDEM internal)")
+      ->capture_default_str()->check(CLI::IsMember({"on", "off"}));
+}
+
+}  // namespace
+
+void add_stalk_options(CLI::App* cmd, StalkCli& c) {
+  const dem::StalkSpec s = lab::default_stalk(true);
+  FieldOptions<dem::StalkSpec>& f = c.fields;
+  cmd->add_option("--stalk", c.file, "stalk parameter file (TOML; default: " + lab::default_stalk_file().string() +
+                                         " when present)")->check(CLI::ExistingFile);
+  f.number(cmd, "--diameter-mm", kMillimetres, STALKLAB_FIELD(diameter), s, "stalk diameter [mm]")
+      ->check(CLI::PositiveNumber);
+  f.number(cmd, "--length-mm", kMillimetres, STALKLAB_FIELD(length), s, "stalk length [mm]")->check(CLI::PositiveNumber);
+  f.number(cmd, "--particle-radius-mm", kMillimetres, STALKLAB_FIELD(particle_radius), s,
+           "particle radius [mm] (not in the paper)")->check(CLI::PositiveNumber);
+  f.choice(cmd, "--packing", {"fcc", "random"}, STALKLAB_FIELD(packing),
+           [](const std::string& t) { return t == "random" ? dem::Packing::kRandomDense : dem::Packing::kFcc; },
+           [](dem::Packing p) { return std::string(p == dem::Packing::kFcc ? "fcc" : "random"); }, s, "fcc | random");
+  f.value<std::uint64_t>(cmd, "--seed", STALKLAB_FIELD(seed), s, "seed of the random packing");
+  f.value<double>(cmd, "--density-scale", STALKLAB_FIELD(density_scale), s, "mass scaling factor (>= 1)")
+      ->check(CLI::Range(1.0, 1e6));
+  f.value<double>(cmd, "--kn", STALKLAB_FIELD(bond.normal_stiffness), s, "bond normal stiffness k_n [N/m^3]");
+  f.value<double>(cmd, "--kt", STALKLAB_FIELD(bond.shear_stiffness), s, "bond shear stiffness k_t [N/m^3]");
+  f.value<double>(cmd, "--sigma-max", STALKLAB_FIELD(bond.tensile_strength), s, "bond critical normal stress [Pa]");
+  f.value<double>(cmd, "--tau-max", STALKLAB_FIELD(bond.shear_strength), s, "bond critical shear stress [Pa]");
+  f.number(cmd, "--bond-radius-mm", kMillimetres, STALKLAB_FIELD(bond.radius), s, "bonded disc radius R_B [mm]")
+      ->check(CLI::PositiveNumber);
+  f.number(cmd, "--rind-thickness-mm", kMillimetres, STALKLAB_FIELD(rind_thickness), s,
+           "rind: particles reaching this close to the surface [mm]")->check(CLI::NonNegativeNumber);
+  f.value<double>(cmd, "--rind-stiffness-factor", STALKLAB_FIELD(rind_stiffness_factor), s,
+                  "rind bonds: k_n, k_t times this (1: homogeneous)")->check(CLI::Range(1e-3, 1e3));
+  f.value<double>(cmd, "--rind-strength-factor", STALKLAB_FIELD(rind_strength_factor), s,
+                  "rind bonds: sigma_max, tau_max times this (1: homogeneous)")->check(CLI::Range(1e-3, 1e3));
+  f.number(cmd, "--axial-bond-angle-deg", kDegrees, STALKLAB_FIELD(axial_bond_angle), s,
+           "axial (fibre) bonds: those within this angle of the stalk axis (0: none)")->check(CLI::Range(0.0, 89.999));
+  f.value<double>(cmd, "--axial-stiffness-factor", STALKLAB_FIELD(axial_normal_stiffness_factor), s,
+                  "axial bonds: k_n times this")->check(CLI::Range(1e-3, 1e3));
+  f.value<double>(cmd, "--axial-strength-factor", STALKLAB_FIELD(axial_tensile_strength_factor), s,
+                  "axial bonds: sigma_max times this")->check(CLI::Range(1e-3, 1e3));
+  f.number(cmd, "--fine-radius-mm", kMillimetres, STALKLAB_FIELD(fine_radius), s,
+           "fine zone: mean particle radius of a slab at mid-length [mm] (0: none; random packing; its bonds keep the "
+           "modulus)")->check(CLI::NonNegativeNumber);
+  f.number(cmd, "--fine-width-mm", kMillimetres, STALKLAB_FIELD(fine_width), s,
+           "fine zone: width of the slab along the stalk [mm]")->check(CLI::PositiveNumber);
+  f.number(cmd, "--fine-transition-mm", kMillimetres, STALKLAB_FIELD(fine_transition), s,
+           "fine zone: grading to the coarse packing on each side [mm] (0: a sharp change)")
+      ->check(CLI::NonNegativeNumber);
+  f.number(cmd, "--fine-centre-mm", kCentreMillimetres, STALKLAB_FIELD(fine_centre), s,
+           "fine zone: centre of the slab along the stalk [mm] (-1: mid-length)")->check(CLI::Range(-1.0, 1e4));
+  f.value<double>(cmd, "--fine-mass-scaling", STALKLAB_FIELD(fine_mass_scaling), s,
+                  "fine zone: selective mass scaling, 0 (none) to 1 (the zone's time step equals the coarse body's); "
+                  "see --check-mass-scaling")->check(CLI::Range(0.0, 1.0));
+}
+
+dem::StalkSpec StalkCli::resolve(bool torque_feedback, std::string& source) const {
+  const lab::StalkParameters p = file.empty() ? lab::default_stalk_parameters() : lab::load_stalk_toml(file);
+  dem::StalkSpec s = p.for_feedback(torque_feedback);
+  source = p.source;
+  if (const auto v = p.provenance.find("verified"); v != p.provenance.end() && v->second != "yes") {
+    const auto what = p.provenance.find("verification");
+    source += " [calibration NOT verified: " + (what == p.provenance.end() ? std::string("?") : what->second) + "]";
+  }
+  if (fields.apply_given(s)) source += ", with command-line overrides";
+  return s;
+}
+
+void add_frame_options(CLI::App* cmd, FrameOptions& f) {
+  cmd->add_option("--frames", f.frames, "write this many frames evenly over the stroke (OUT/frames, snapshots, vtk)")
+      ->check(CLI::Range(0, 100000));
+  cmd->add_option("--frame-every-mm", f.every_mm, "one frame per this much tool travel [mm]")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--camera", f.camera, "frames: side | end | iso | follow")->capture_default_str()
+      ->check(CLI::IsMember({"side", "end", "iso", "follow"}));
+  cmd->add_option("--color-by", f.color_by, "frames: group | damage | stress | speed")->capture_default_str()
+      ->check(CLI::IsMember({"group", "damage", "stress", "speed"}));
+  cmd->add_flag("--cutaway", f.cutaway, "frames: remove the camera's half of the stalk");
+  cmd->add_option("--frame-size", f.width, "frame width [px] (height: 9/16 of it)")->capture_default_str()
+      ->check(CLI::Range(16, 8192))->each([&f](const std::string&) { f.height = f.width * 9 / 16; });
+}
+
+// ---- bend ----
+void add_bend_options(CLI::App* cmd, BendCli& c) {
+  BendOptions& o = c.options;
+  lab::BendSpec& spec = o.spec;
+  cmd->add_option("--out", o.out, "output directory")->capture_default_str();
+  cmd->add_flag("--check-rate", o.check_rate, "rerun at half the loading speed and report the change in F_max");
+  cmd->add_flag("--check-mass-scaling", o.check_mass_scaling,
+                "rerun with half the fine zone's mass scaling and report the change in F_max");
+  c.fields.number(cmd, "--span-mm", kMillimetres, STALKLAB_FIELD(rig.span), spec, "support span L3 [mm]")
+      ->check(CLI::PositiveNumber);
+  c.fields.number(cmd, "--stroke-mm", kMillimetres, STALKLAB_FIELD(stroke), spec, "probe stroke [mm]")
+      ->check(CLI::PositiveNumber);
+  c.fields.number(cmd, "--speed-mm-per-s", kMillimetres, STALKLAB_FIELD(probe_speed), spec,
+                  "probe speed [mm/s] (quasi-static: see --check-rate)")->check(CLI::PositiveNumber);
+  cmd->add_flag("--full-stroke", c.full_stroke,
+                "run the whole stroke (default: end 1 mm after the force has fallen below half its peak)");
+  add_loading_options(cmd, spec, c.fields);
+  add_feedback_option(cmd, c.feedback);
+  cmd->add_option("--threads", o.threads, "OpenMP threads (default: all cores)");
+  cmd->add_option("--rig", c.rig, "mesh (triangulated supports and probe) | walls (analytic cylinders)")
+      ->capture_default_str()->check(CLI::IsMember({"mesh", "walls"}));
+  add_stalk_options(cmd, c.stalk);
+  add_frame_options(cmd, o.frames);
+}
+
+BendOptions to_bend_options(const BendCli& c) {
+  BendOptions o = c.options;
+  c.fields.apply_all(o.spec);
+  if (c.full_stroke) o.spec.stop_after_failure = -1.0;
+  o.spec.bond_torque_feedback = c.feedback == "on";
+  o.spec.stalk = c.stalk.resolve(o.spec.bond_torque_feedback, o.stalk_source);
+  o.spec.geometry = c.rig == "walls" ? lab::RigGeometry::kWalls : lab::RigGeometry::kMesh;
+  return o;
+}
+
+// ---- shear ----
+void add_shear_options(CLI::App* cmd, ShearCli& c) {
+  ShearOptions& o = c.options;
+  lab::ShearSpec& spec = o.spec;
+  FieldOptions<lab::ShearSpec>& f = c.fields;
+  cmd->add_option("--out", o.out, "output directory")->capture_default_str();
+  cmd->add_flag("--check-rate", o.check_rate, "rerun at half the blade speed and report the change in F_max");
+  cmd->add_flag("--check-mass-scaling", o.check_mass_scaling,
+                "rerun with half the fine zone's mass scaling and report the change in F_max");
+  f.number(cmd, "--stroke-mm", kMillimetres, STALKLAB_FIELD(stroke), spec, "blade stroke [mm]")
+      ->check(CLI::PositiveNumber);
+  f.number(cmd, "--speed-mm-per-s", kMillimetres, STALKLAB_FIELD(blade_speed), spec,
+           "blade speed [mm/s] (quasi-static: see --check-rate)")->check(CLI::PositiveNumber);
+  f.number(cmd, "--wedge-deg", kDegrees, STALKLAB_FIELD(rig.blade.wedge_angle), spec,
+           "included angle of the blade's bevel [deg]")->check(CLI::Range(1.0, 179.0));
+  f.number(cmd, "--blade-thickness-mm", kMillimetres, STALKLAB_FIELD(rig.blade.thickness), spec,
+           "blade thickness [mm]")->check(CLI::PositiveNumber);
+  f.number(cmd, "--edge-radius-mm", kMillimetres, STALKLAB_FIELD(rig.blade.edge_radius), spec,
+           "blade edge radius [mm] (0 = sharp)")->check(CLI::Range(0.0, 10.0));
+  f.number(cmd, "--slot-mm", kMillimetres, STALKLAB_FIELD(rig.slot), spec, "gap in the support under the blade [mm]")
+      ->check(CLI::PositiveNumber);
+  add_loading_options(cmd, spec, f);
+  add_feedback_option(cmd, c.feedback);
+  cmd->add_option("--threads", o.threads, "OpenMP threads (default: all cores)");
+  add_stalk_options(cmd, c.stalk);
+  add_frame_options(cmd, o.frames);
+}
+
+ShearOptions to_shear_options(const ShearCli& c) {
+  ShearOptions o = c.options;
+  c.fields.apply_all(o.spec);
+  o.spec.bond_torque_feedback = c.feedback == "on";
+  o.spec.stalk = c.stalk.resolve(o.spec.bond_torque_feedback, o.stalk_source);
+  return o;
+}
+
+// ---- pick ----
+void add_pick_options(CLI::App* cmd, PickCli& c) {
+  PickOptions& o = c.options;
+  FieldOptions<lab::DesignOverrides>& f = c.overrides;
+  // Angles given here are multiplied by one degree (the form the design overrides were always computed with).
+  constexpr auto deg = [](double v) { return v * units::kDegree; };
+  constexpr auto si = [](double v) { return v; };
+  cmd->add_option("design", o.design, "design file (TOML; see examples/designs/; default: the bundled "
+                                      "straight_push.toml)")->check(CLI::ExistingFile);
+  cmd->add_option("--design", o.design, "the same as the positional design file (for sweep files)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--out", o.out, "output folder")->capture_default_str();
+  cmd->add_option("--threads", o.threads, "OpenMP threads (default: all cores)");
+  cmd->add_flag("--quick", o.quick, "coarse-stalk preview (particles of 0.35 mm, bonds scaled)");
+  f.override_value<double>(cmd, "--wedge-deg", deg, STALKLAB_FIELD(wedge_angle),
+                           "included bevel angle of every generated blade [deg]")->check(CLI::Range(1.0, 179.0));
+  f.override_value<double>(cmd, "--edge-radius-mm", units::mm, STALKLAB_FIELD(edge_radius),
+                           "edge radius of every generated blade [mm]")->check(CLI::Range(0.0, 10.0));
+  f.override_value<double>(cmd, "--sliding-angle-deg", deg, STALKLAB_FIELD(sliding_angle),
+                           "edge inclination of inclined blades [deg]")->check(CLI::Range(0.0, 75.0));
+  f.override_value<double>(cmd, "--blade-speed-mm-per-s", units::mm, STALKLAB_FIELD(blade_speed),
+                           "peak speed of the lead cutter at the stalk [mm/s]; all cutters scaled alike")
+      ->check(CLI::PositiveNumber);
+  f.override_value<double>(cmd, "--grip-force-n", si, STALKLAB_FIELD(grip_force), "the gripper's force limit [N]")
+      ->check(CLI::PositiveNumber);
+  f.override_value<double>(cmd, "--particle-radius-mm", units::mm, STALKLAB_FIELD(particle_radius),
+                           "stalk particle radius [mm] (bonds scaled with it)")->check(CLI::Range(0.05, 2.0));
+  f.override_value<std::uint64_t>(cmd, "--seed", si, STALKLAB_FIELD(seed), "packing seed");
+  add_frame_options(cmd, o.frames);
+}
+
+PickOptions to_pick_options(const PickCli& c) {
+  PickOptions o = c.options;
+  c.overrides.apply_given(o.overrides);
+  return o;
+}
+
+// ---- compare, sweep ----
+void add_compare_options(CLI::App* cmd, CompareOptions& o) {
+  cmd->add_option("designs", o.designs, "design files (TOML)")->check(CLI::ExistingFile);
+  cmd->add_option("--out", o.out, "report folder (results.csv, report.md, plots, designs/)")->capture_default_str();
+  cmd->add_option("-j,--jobs", o.jobs, "designs at a time (one thread each)")->capture_default_str()
+      ->check(CLI::Range(1, 256));
+  cmd->add_flag("--quick", o.quick, "coarse-stalk preview (a few minutes on 2 cores)");
+  cmd->add_option("--frames", o.frames, "frames per design (0: none)")->capture_default_str()->check(CLI::Range(0, 1000));
+}
+
+void add_sweep_options(CLI::App* cmd, SweepCli& c) {
+  cmd->add_option("file", c.file, "sweep file (TOML; see examples/sweeps/)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--out", c.options.out, "output folder (results.csv, summary.md, points/)")->capture_default_str();
+  cmd->add_option("-j,--jobs", c.options.jobs, "runs at a time (one thread each)")->capture_default_str()
+      ->check(CLI::Range(1, 256));
+}
+
+}  // namespace stalklab::app
