@@ -13,24 +13,12 @@
 #include <Eigen/Dense>
 
 #include "lab/design_table.h"
+#include "tests/lab/reference_tables.h"
 #include "lab/doe.h"
 #include "lab/rsm.h"
 
 namespace stalklab::lab {
 namespace {
-
-std::filesystem::path reference_file(const std::string& name) {
-  for (std::filesystem::path dir = std::filesystem::current_path();; dir = dir.parent_path()) {
-    for (const auto& candidate : {dir / "shared/reference/data" / name, dir / "../shared/reference/data" / name})
-      if (std::filesystem::exists(candidate)) return candidate;
-    if (dir == dir.parent_path()) return {};
-  }
-}
-
-#define LOAD_REFERENCE_OR_SKIP(var, name)                                                                  \
-  const std::filesystem::path var##_path = reference_file(name);                                           \
-  if (var##_path.empty()) GTEST_SKIP() << "reference table " << name << " not found above the working dir"; \
-  const DesignTable var = read_design_table(var##_path)
 
 int count_equal(const Eigen::VectorXd& v, double value) {
   return static_cast<int>((v.array() == value).count());
@@ -79,7 +67,7 @@ TEST(Doe, BoxBehnken3HasTwelveEdgePointsAndBalancedFactors) {
 }
 
 TEST(Doe, BoxBehnken3IsThePapersTable4Design) {
-  LOAD_REFERENCE_OR_SKIP(table, "bending_bbd_results_edem.csv");
+  const DesignTable table = reference_table("bending_bbd_results_edem.csv");
   Eigen::MatrixXd paper(static_cast<Eigen::Index>(table.num_rows()), 3);
   const std::vector<std::string> cols{"kn_code", "kt_code", "Rj_code"};
   for (std::size_t c = 0; c < 3; ++c)
@@ -111,8 +99,8 @@ TEST(Doe, BoxBehnkenLargerDesigns) {
 // ---- full factorial and central composite ----
 
 TEST(Doe, FullFactorialIsThePapersTable7Layout) {
-  LOAD_REFERENCE_OR_SKIP(levels, "shear_levels.csv");
-  LOAD_REFERENCE_OR_SKIP(results, "shear_results_edem.csv");
+  const DesignTable levels = reference_table("shear_levels.csv");
+  const DesignTable results = reference_table("shear_results_edem.csv");
   const std::vector<Factor> factors = factors_from_levels_table(levels);
   const Eigen::MatrixXd natural = to_natural(factors, full_factorial({3, 3}));
   ASSERT_EQ(natural.rows(), static_cast<Eigen::Index>(results.num_rows()));
@@ -185,7 +173,7 @@ TEST(Doe, PortableUniformMappings) {
 // ---- coding ----
 
 TEST(Doe, CodedNaturalRoundTripSymmetricLevels) {
-  LOAD_REFERENCE_OR_SKIP(levels, "bending_bbd_levels.csv");
+  const DesignTable levels = reference_table("bending_bbd_levels.csv");
   const std::vector<Factor> f = factors_from_levels_table(levels);
   ASSERT_EQ(f.size(), 3u);
   EXPECT_EQ(f[0].name, "kn_N_per_m3");

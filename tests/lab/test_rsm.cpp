@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "lab/design_table.h"
+#include "tests/lab/reference_tables.h"
 #include "lab/doe.h"
 #include "lab/optimize.h"
 #include "lab/rsm.h"
@@ -24,21 +25,6 @@
 
 namespace stalklab::lab {
 namespace {
-
-// The reference data lives in <repo>/../shared/reference/data; tests run from the repo root, but walking up
-// from the working directory also finds it from a build folder.
-std::filesystem::path reference_file(const std::string& name) {
-  for (std::filesystem::path dir = std::filesystem::current_path();; dir = dir.parent_path()) {
-    for (const auto& candidate : {dir / "shared/reference/data" / name, dir / "../shared/reference/data" / name})
-      if (std::filesystem::exists(candidate)) return candidate;
-    if (dir == dir.parent_path()) return {};
-  }
-}
-
-#define LOAD_REFERENCE_OR_SKIP(var, name)                                                                  \
-  const std::filesystem::path var##_path = reference_file(name);                                           \
-  if (var##_path.empty()) GTEST_SKIP() << "reference table " << name << " not found above the working dir"; \
-  const DesignTable var = read_design_table(var##_path)
 
 Eigen::MatrixXd columns(const DesignTable& t, const std::vector<std::string>& names) {
   Eigen::MatrixXd m(static_cast<Eigen::Index>(t.num_rows()), static_cast<Eigen::Index>(names.size()));
@@ -83,7 +69,7 @@ double standard_normal(std::mt19937_64& engine) {  // Box-Muller on the project'
 // Paper Table 4 -> eq. (printed in the text) and Table 5.
 
 TEST(RsmPaper, BendingQuadraticReproducesPrintedEquation) {
-  LOAD_REFERENCE_OR_SKIP(table, "bending_bbd_results_edem.csv");
+  const DesignTable table = reference_table("bending_bbd_results_edem.csv");
   ASSERT_EQ(table.num_rows(), 17u);
   const ResponseSurface s = fit_bending(table);
   // sigma_c = 5.96 + 4.51 kn + 2.03 kt + 1.39 Rj + 2.13 kn kt + 1.25 kn Rj + 0.52 kt Rj
@@ -99,7 +85,7 @@ TEST(RsmPaper, BendingQuadraticReproducesPrintedEquation) {
 }
 
 TEST(RsmPaper, BendingAnovaReproducesTable5) {
-  LOAD_REFERENCE_OR_SKIP(table, "bending_bbd_results_edem.csv");
+  const DesignTable table = reference_table("bending_bbd_results_edem.csv");
   const ResponseSurface s = fit_bending(table);
   struct Printed {
     std::string source;
@@ -170,7 +156,7 @@ TEST(RsmPaper, BendingAnovaReproducesTable5) {
 }
 
 TEST(RsmPaper, BendingCalibratedPointGives678) {
-  LOAD_REFERENCE_OR_SKIP(table, "bending_bbd_results_edem.csv");
+  const DesignTable table = reference_table("bending_bbd_results_edem.csv");
   const ResponseSurface s = fit_bending(table);
   const Eigen::Vector3d paper_point(0.598, -0.059, -0.700);
   // The paper's 6.78 MPa at its calibrated point comes from the printed (rounded) equation: 6.7791.
@@ -195,7 +181,7 @@ const std::vector<std::string> kShearFactors{"sigma_max_Pa", "tau_max_Pa"};
 ShearForm shear_form(const std::string& name, std::vector<std::string> t) { return {name, std::move(t)}; }
 
 TEST(RsmPaper, ShearRegressionFormsReproduceTable8) {
-  LOAD_REFERENCE_OR_SKIP(table, "shear_results_edem.csv");
+  const DesignTable table = reference_table("shear_results_edem.csv");
   const Eigen::MatrixXd x = columns(table, kShearFactors);
   const Eigen::VectorXd y = column(table, "Fc_N");
   const std::string s = "sigma_max_Pa", t = "tau_max_Pa";
@@ -248,7 +234,7 @@ TEST(RsmPaper, ShearRegressionFormsReproduceTable8) {
 }
 
 TEST(RsmPaper, ShearQuadraticReproducesPrintedCoefficients) {
-  LOAD_REFERENCE_OR_SKIP(table, "shear_results_edem.csv");
+  const DesignTable table = reference_table("shear_results_edem.csv");
   const ResponseSurface fit = fit_response_surface(columns(table, kShearFactors), column(table, "Fc_N"), kShearFactors,
                                                    ModelKind::kQuadratic);
   // Fc = 2.241 + 6.562e-11 s + 3.642e-9 t + 3.178e-20 s t - 1.617e-20 s^2 - 3.824e-19 t^2 (natural SI units):
@@ -272,8 +258,8 @@ TEST(RsmPaper, ShearMainEffectsAnovaReproducesTable9) {
   // the model 1 + A + A^2 + B + B^2 in coded levels (piecewise coding of Table 6, where 0 is not the midpoint);
   // in a balanced grid A and A^2 are orthogonal, so each factor's SS is SS(A) + SS(A^2). The paper's
   // 'Pure error' (0.19378, 4 dof) is really the residual (the A x B interaction): the design has no replicates.
-  LOAD_REFERENCE_OR_SKIP(table, "shear_results_edem.csv");
-  LOAD_REFERENCE_OR_SKIP(levels, "shear_levels.csv");
+  const DesignTable table = reference_table("shear_results_edem.csv");
+  const DesignTable levels = reference_table("shear_levels.csv");
   const std::vector<Factor> factors = factors_from_levels_table(levels);
   ASSERT_EQ(factors.size(), 2u);
   const Eigen::MatrixXd coded = to_coded(factors, columns(table, kShearFactors));
@@ -569,7 +555,7 @@ TEST(Optimize, OneFactorTargetIsAnIsolatedPoint) {
 }
 
 TEST(Optimize, BendingSurfaceMeetsTheMeasured675MPa) {
-  LOAD_REFERENCE_OR_SKIP(table, "bending_bbd_results_edem.csv");
+  const DesignTable table = reference_table("bending_bbd_results_edem.csv");
   const ResponseSurface s = fit_bending(table);
   const TargetSearchResult r = minimize_relative_error(s, 6.75);  // mean sigma_c of Table 1
   EXPECT_TRUE(r.target_met) << r.note;
@@ -637,8 +623,9 @@ TEST_F(RsmCli, JsonOutputHasAllKeys) {
 }
 
 TEST_F(RsmCli, TextOutputOnThePaperTable) {
-  LOAD_REFERENCE_OR_SKIP(table, "bending_bbd_results_edem.csv");
-  RsmCliOptions o{table_path.string(), "sigma_c_MPa", {"kn_code", "kt_code", "Rj_code"}, "quadratic", false};
+  const DesignTable table = reference_table("bending_bbd_results_edem.csv");
+  RsmCliOptions o{reference_table_path("bending_bbd_results_edem.csv").string(), "sigma_c_MPa",
+                  {"kn_code", "kt_code", "Rj_code"}, "quadratic", false};
   std::ostringstream out, err;
   ASSERT_EQ(run_rsm(o, out, err), kRsmExitOk) << err.str();
   for (const char* want : {"kn_code*kt_code", "Lack of fit", "Pure error", "Cor total", "R^2"})
