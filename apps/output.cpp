@@ -2,6 +2,8 @@
 
 #include <unistd.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -68,5 +70,25 @@ std::string format_duration(double s) {
   else std::snprintf(buf, sizeof buf, "%dm%02ds", static_cast<int>(s) / 60, static_cast<int>(s) % 60);
   return buf;
 }
+
+std::string progress_text(const ProgressUpdate& u, bool terminal, int& tenths_printed) {
+  const double f = std::clamp(u.fraction, 0.0, 1.0);
+  const std::string left = format_duration(u.eta_s) + " left";
+  if (terminal) {
+    const std::string bar(static_cast<std::size_t>(30 * f), '#');
+    char head[64];
+    std::snprintf(head, sizeof head, "\r  [%-30s] %3.0f%%  ", bar.c_str(), 100 * f);
+    return head + u.status + "  " + left + "   " + (f >= 1.0 ? "\n" : "");
+  }
+  const int tenth = static_cast<int>(std::floor(10.0 * f + 1e-9));
+  if (tenth < tenths_printed) tenths_printed = -1;  // a new run (a rerun at half the speed, say)
+  if (tenth <= tenths_printed) return {};
+  tenths_printed = tenth;
+  char head[32];
+  std::snprintf(head, sizeof head, "  %3d%%  ", 10 * tenth);
+  return head + u.status + (f >= 1.0 ? std::string() : "  " + left) + "\n";
+}
+
+bool is_terminal(std::FILE* stream) { return stream && ::isatty(::fileno(stream)) == 1; }
 
 }  // namespace stalklab::app

@@ -2,6 +2,7 @@
 // leaves a half-written file), CSV helpers, and optional gnuplot figures.
 #pragma once
 
+#include <cstdio>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -13,6 +14,20 @@ void write_file_atomic(const std::filesystem::path& path, const std::string& con
 // Renders a gnuplot script to PNG when gnuplot is installed; returns false (and says why in `why`) otherwise.
 bool run_gnuplot(const std::string& script, const std::filesystem::path& png, std::string& why);
 std::string format_duration(double seconds);
+
+// Progress of a run, as a terminal and a log file each want it. On a terminal: a bar rewritten in place (a
+// carriage return first; a newline once done). Written to a file or a pipe (a compare's per-design log.txt, a
+// cluster task's output), where carriage returns would pile hundreds of updates into one line: a plain line each
+// time the run passes another tenth, and nothing in between. `tenths_printed` carries that state between calls
+// (start it at -1; a fraction below the last tenth printed starts a new run).
+struct ProgressUpdate {
+  double fraction = 0.0;                 // of the run, in [0, 1]
+  double eta_s = 0.0;                    // estimated time left [s]
+  std::string status;                    // what the run reports now, e.g. "travel 1.20 mm  F 3.1 N"
+};
+std::string progress_text(const ProgressUpdate& u, bool terminal, int& tenths_printed);
+// Whether `stream` is a terminal (isatty).
+bool is_terminal(std::FILE* stream);
 // 10 significant digits: numbers that go onto child command lines and into result tables, and that keys of
 // cached runs are made from (the same value always gives the same text).
 std::string format_number(double v);

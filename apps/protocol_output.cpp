@@ -11,11 +11,14 @@ namespace stalklab::app {
 
 void print_stroke_progress(double fraction, double travel_m, double force_n, int broken_bonds, double wall_s,
                            const char* extra) {
+  static const bool terminal = is_terminal(stderr);
+  static int tenths = -1;
+  char status[160];
+  std::snprintf(status, sizeof status, "travel %.2f mm  F %.3f N  broken bonds %d%s", travel_m * 1e3, force_n,
+                broken_bonds, extra);
   const double eta = fraction > 0 ? wall_s * (1.0 - fraction) / fraction : 0.0;
-  std::fprintf(stderr, "\r  [%-30s] %3.0f%%  travel %.2f mm  F %.3f N  broken bonds %d%s  %s left   ",
-               std::string(static_cast<std::size_t>(30 * fraction), '#').c_str(), 100 * fraction, travel_m * 1e3,
-               force_n, broken_bonds, extra, format_duration(eta).c_str());
-  if (fraction >= 1.0) std::fprintf(stderr, "\n");
+  const std::string text = progress_text({fraction, eta, status}, terminal, tenths);
+  std::fputs(text.c_str(), stderr);
 }
 
 void print_stalk(const dem::StalkSpec& s, const std::string& source) {

@@ -15,7 +15,7 @@
 
 namespace stalklab::app {
 
-// One carriage-returned progress line on stderr; a newline when done.
+// Progress on stderr: a bar rewritten in place on a terminal, a plain line every tenth elsewhere (progress_text).
 void print_stroke_progress(double fraction, double travel_m, double force_n, int broken_bonds, double wall_s,
                            const char* extra = "");
 // The stalk line printed before a run: size, packing and the builder's statistics.

@@ -1,5 +1,7 @@
 #include "render/render_run.h"
 
+#include <unistd.h>
+
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -62,6 +64,7 @@ int render_run_dir(const fs::path& run_dir, const RenderRunOptions& options, std
     std::unique_ptr<VtkSeries> vtk;
     if (options.vtk) vtk = std::make_unique<VtkSeries>(out / "vtk");
     std::string csv = "frame,time_s,tool_travel_m,snapshot\n";
+    const bool terminal = ::isatty(::fileno(log)) == 1;
     int k = 0;
     for (std::size_t i = 0; i < snaps.size(); i += static_cast<std::size_t>(options.every), ++k) {
       const Snapshot s = load_snapshot(snaps[i]);
@@ -72,12 +75,16 @@ int render_run_dir(const fs::path& run_dir, const RenderRunOptions& options, std
       std::snprintf(row, sizeof row, "%d,%.9g,%.9g,%s\n", k, s.time_s, s.tool_travel_m,
                     snaps[i].filename().string().c_str());
       csv += row;
-      std::fprintf(log, "\r  render: frame %d of %zu  (t = %.3f ms, travel %.3f mm)   ", k + 1,
-                   (snaps.size() + static_cast<std::size_t>(options.every) - 1) / static_cast<std::size_t>(options.every),
-                   s.time_s * 1e3, s.tool_travel_m * 1e3);
+      // On a terminal the line is rewritten in place; in a log file or pipe, one line every tenth of the frames.
+      const std::size_t total =
+          (snaps.size() + static_cast<std::size_t>(options.every) - 1) / static_cast<std::size_t>(options.every);
+      const bool tenth = (static_cast<std::size_t>(k + 1) * 10) / total != (static_cast<std::size_t>(k) * 10) / total;
+      if (terminal || tenth || k == 0)
+        std::fprintf(log, "%s  render: frame %d of %zu  (t = %.3f ms, travel %.3f mm)%s", terminal ? "\r" : "", k + 1,
+                     total, s.time_s * 1e3, s.tool_travel_m * 1e3, terminal ? "   " : "\n");
       std::fflush(log);
     }
-    std::fprintf(log, "\n");
+    if (terminal) std::fprintf(log, "\n");
     write_file_atomic(out / "frames.csv", csv);
     if (vtk) vtk->finish();
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
