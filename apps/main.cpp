@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "apps/cli.h"
+#include "apps/protocol_output.h"
 #include "lab/stalk_params.h"
 
 namespace {
@@ -114,9 +115,18 @@ int main(int argc, char** argv) {
   }
 
   try {
-    if (cmd_bend->parsed()) return app::run_bend_command(app::to_bend_options(bend));
-    if (cmd_shear->parsed()) return app::run_shear_command(app::to_shear_options(shear));
-    if (cmd_pick->parsed()) return app::run_pick_command(app::to_pick_options(pick));
+    if (cmd_bend->parsed()) {
+      const app::BendOptions o = app::to_bend_options(bend);
+      return app::run_reporting_instability(o.out, "bend", [&] { return app::run_bend_command(o); });
+    }
+    if (cmd_shear->parsed()) {
+      const app::ShearOptions o = app::to_shear_options(shear);
+      return app::run_reporting_instability(o.out, "shear", [&] { return app::run_shear_command(o); });
+    }
+    if (cmd_pick->parsed()) {
+      const app::PickOptions o = app::to_pick_options(pick);
+      return app::run_reporting_instability(o.out, "pick", [&] { return app::run_pick_command(o); });
+    }
     if (cmd_compare->parsed()) return app::run_compare_command(compare);
     if (cmd_sweep->parsed()) {
       // A sweep file may set any option of the protocol it runs: the valid names are those subcommands'.

@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "apps/output.h"
+#include "dem/health.h"
 #include "dem/constants.h"
 #include "common/units.h"
 
@@ -95,6 +96,30 @@ void write_run_outputs(const std::filesystem::path& out, const std::string& curv
                                    out / "curve.png", why);
   std::printf("wrote %s (curve.csv, breaks.csv, summary.json%s)\n", out.string().c_str(), plotted ? ", curve.png" : "");
   if (!plotted) std::printf("no plot: %s\n", why.c_str());
+}
+
+int run_reporting_instability(const std::filesystem::path& out, const std::string& test,
+                              const std::function<int()>& run) {
+  try {
+    return run();
+  } catch (const dem::InstabilityError& e) {
+    const dem::HealthProblem& p = e.problem();
+    std::fprintf(stderr, "\nstalklab %s: %s\nno result is reported for this run.\n", test.c_str(), e.what());
+    nlohmann::ordered_json j;
+    j["test"] = test;
+    j["status"] = "unstable";
+    j["message"] = e.what();
+    j["step"] = p.step;
+    j["time_s"] = p.time;
+    j["particle"] = p.particle;
+    j["what"] = p.what;
+    j["likely_cause"] = p.cause;
+    j["version"] = STALKLAB_VERSION;
+    ensure_directory(out);
+    write_file_atomic(out / "summary.json", j.dump(2) + "\n");
+    std::fprintf(stderr, "wrote %s\n", (out / "summary.json").string().c_str());
+    return kExitUnstable;
+  }
 }
 
 std::string breaks_csv(const std::vector<dem::BreakEvent>& breaks) {

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include <filesystem>
+#include <functional>
 #include <map>
 
 #include <nlohmann/json.hpp>
@@ -26,6 +27,12 @@ void print_run_stats(double dt, const dem::TimeStepReport& time_step, long long 
                      double kinetic_to_work_max);
 // The "peaks:" line: the filtered peak with its filter, the raw one with its travel.
 void print_peaks(const lab::FilteredPeak& filtered, const std::string& filter, double raw_force, double raw_travel);
+// Runs a protocol command; a run that goes unstable (dem::InstabilityError) reports it: the message on stderr,
+// OUT/summary.json with "status": "unstable", the message, step, time and particle and no metric, and exit code
+// kExitUnstable, which calibrate, validate, sweep and compare record as a failed run.
+inline constexpr int kExitUnstable = 5;
+int run_reporting_instability(const std::filesystem::path& out, const std::string& test,
+                              const std::function<int()>& run);
 // --check-mass-scaling on a stalk without mass scaling: prints why on stderr and returns true (exit with 2).
 bool refuse_mass_scaling_check(bool asked, const dem::StalkSpec& stalk);
 // The selective mass-scaling check (DESIGN.md, quasi-static tests): the run with mass scaling f against its rerun

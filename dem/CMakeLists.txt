@@ -1,5 +1,6 @@
 add_library(stalklab_dem
   cell_grid.cpp
+  health.cpp
   material.cpp
   model.cpp
   neighbor_list.cpp

@@ -142,6 +142,7 @@ void SimulationSettings::validate() const {
     bad("time_step.bond_fraction", time_step.bond_fraction, "0 < f <= 1");
   if (!(time_step.hertz_steps_per_contact >= 5.0)) bad("time_step.hertz_steps_per_contact", time_step.hertz_steps_per_contact, ">= 5");
   if (time_step.max_relative_speed < 0.0) bad("time_step.max_relative_speed", time_step.max_relative_speed, ">= 0 m/s");
+  health.validate();
 }
 
 State State::initial(const Model& model) {
@@ -246,6 +247,7 @@ void Simulation::initialize() {
   } else {
     dt_ = dt_report_.limit;
   }
+  domain_ = health_domain(state_, settings_.health);
   rebuild_lists();
   compute_forces(0.0);
   initialized_ = true;
@@ -509,11 +511,22 @@ void Simulation::step() {
     rebuild_lists();
   }
   compute_forces(dt);
-#pragma omp parallel for schedule(static) if (n >= kParallelMin)
+  // Second half kick, with the health check fused in (dem/health.h): one OR over the particles, exact for any
+  // thread count; only a run that trips it pays for the scan that names the particle.
+  const bool check = settings_.health.enabled;
+  const double speed_per_radius = settings_.health.max_step_fraction / dt;
+  int unhealthy = 0;
+#pragma omp parallel for schedule(static) reduction(| : unhealthy) if (n >= kParallelMin)
   for (int i = 0; i < n; ++i) {
-    if (s.fixed[i]) continue;
-    s.velocity[i] += (h * m.inv_mass[i]) * s.force[i];
-    s.angular_velocity[i] += (h * m.inv_inertia[i]) * s.torque[i];
+    if (!s.fixed[i]) {
+      s.velocity[i] += (h * m.inv_mass[i]) * s.force[i];
+      s.angular_velocity[i] += (h * m.inv_inertia[i]) * s.torque[i];
+    }
+    if (check) unhealthy |= particle_unhealthy(s, i, speed_per_radius * m.radius[i], domain_) ? 1 : 0;
+  }
+  if (unhealthy) {
+    const std::optional<HealthProblem> p = find_health_problem(m, s, dt, domain_, settings_.health);
+    if (p) throw InstabilityError(*p);
   }
 }
 

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "dem/health.h"
 #include "dem/mesh_body.h"
 #include "dem/model.h"
 #include "dem/neighbor_list.h"
@@ -31,6 +32,7 @@ struct SimulationSettings {
   // Use the vector bond kernel where the build has one (dem/bond_kernel.h: AVX-512 or AVX2); false: the scalar
   // law for every bond (the reference the kernel is tested against; same physics to rounding).
   bool vector_kernels = true;
+  HealthSettings health;              // the per-step check that stops a run going unstable (dem/health.h)
   void validate() const;
 };
 
@@ -165,6 +167,7 @@ class Simulation {
   double base_skin_ = 0.0;            // [m] settings' skin or 0.25 of the smallest radius
   void adapt_skin();
   bool initialized_ = false;
+  HealthDomain domain_;               // where the particles must stay (set by initialize)
   std::int64_t rebuilds_ = 0;
   std::vector<BreakEvent> breaks_;
 

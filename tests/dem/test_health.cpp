@@ -1,0 +1,104 @@
+// A run that goes wrong says so (dem/health.h): each trigger of the per-step check stops the run at once with the
+// step, the particle and the cause; a stable run never trips it.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "dem/health.h"
+#include "dem/simulation.h"
+#include "dem/stalk_builder.h"
+#include "lab/bend_test.h"
+#include "tests/dem/test_support.h"
+
+namespace stalklab::dem {
+namespace {
+
+BondParams strong_bond() {
+  BondParams b;
+  b.normal_stiffness = 2.5e11;
+  b.shear_stiffness = 0.8e11;
+  b.radius = 0.16e-3;
+  b.tensile_strength = b.shear_strength = 1e12;
+  return b;
+}
+
+Simulation bonded_pair() {
+  const BondParams b = strong_bond();
+  SimulationSettings settings;
+  return Simulation(test::two_particles(0.2e-3, 0.4e-3, {0.5, 0.5, 0.0}, &b), settings);
+}
+
+std::string message_of(Simulation& sim, int steps) {
+  try {
+    sim.run(steps);
+  } catch (const InstabilityError& e) {
+    EXPECT_EQ(e.problem().step, sim.state().step);  // stopped at the step that went wrong
+    return e.what();
+  }
+  return {};
+}
+
+TEST(Health, ANonFiniteForceStopsTheRunAtOnce) {
+  Simulation sim = bonded_pair();
+  sim.run(3);
+  sim.state().external_force[1] = {std::numeric_limits<double>::quiet_NaN(), 0, 0};
+  const std::string m = message_of(sim, 10);
+  EXPECT_NE(m.find("particle 1 has a non-finite force"), std::string::npos) << m;
+  EXPECT_NE(m.find("step 4"), std::string::npos) << m;
+  EXPECT_NE(m.find("likely cause"), std::string::npos) << m;
+}
+
+TEST(Health, AParticleFasterThanHalfItsRadiusPerStepStopsTheRun) {
+  Simulation sim = bonded_pair();
+  sim.initialize();
+  // 0.5 r / dt is the bound; a kick of twice that in one step
+  sim.state().velocity[0] = {2.0 * 0.5 * 0.2e-3 / sim.dt(), 0, 0};
+  const std::string m = message_of(sim, 5);
+  EXPECT_NE(m.find("particle 0 moves at"), std::string::npos) << m;
+  EXPECT_NE(m.find("time step is too large"), std::string::npos) << m;
+}
+
+TEST(Health, AParticleLeavingTheDomainStopsTheRun) {
+  Simulation sim = bonded_pair();
+  sim.initialize();
+  sim.state().position[1] = {5.0, 0, 0};  // flung 5 m away (the domain: the box grown by 0.1 m at least)
+  const std::string m = message_of(sim, 5);
+  EXPECT_NE(m.find("particle 1 left the domain"), std::string::npos) << m;
+}
+
+TEST(Health, OffLetsTheRunGoOnAndTheCheckCanBeCalledOnItsOwn) {
+  const BondParams b = strong_bond();
+  SimulationSettings settings;
+  settings.health.enabled = false;
+  Simulation sim(test::two_particles(0.2e-3, 0.4e-3, {0.5, 0.5, 0.0}, &b), settings);
+  sim.initialize();
+  sim.state().position[1] = {5.0, 0, 0};
+  EXPECT_NO_THROW(sim.run(2));
+  const HealthDomain domain = health_domain(State::initial(sim.model()), HealthSettings{});
+  const auto p = find_health_problem(sim.model(), sim.state(), sim.dt(), domain, HealthSettings{});
+  ASSERT_TRUE(p.has_value());
+  EXPECT_EQ(p->particle, 1);
+}
+
+// A stable protocol run never trips the check, even with a probe driven at 400 m/s: the time-step policy takes the
+// tool speed into account (TimeStepPolicy::max_relative_speed), so no particle outruns its step.
+TEST(Health, StableBendRunsNeverTripTheCheck) {
+  lab::BendSpec spec;
+  spec.stalk.length = 10e-3;
+  spec.stalk.particle_radius = 0.4e-3;
+  spec.rig.span = 7e-3;
+  spec.stroke = 0.3e-3;
+  spec.ramp = 0.05e-3;
+  spec.probe_speed = 0.5;
+  spec.curve_points = 30;
+  EXPECT_NO_THROW((void)lab::run_bend(spec));
+  spec.probe_speed = 400.0;
+  spec.stroke = 2e-3;
+  spec.ramp = 0.0;
+  EXPECT_NO_THROW((void)lab::run_bend(spec));
+}
+
+}  // namespace
+}  // namespace stalklab::dem
