@@ -69,14 +69,14 @@ void mean_sd(const std::vector<double>& v, double& mean, double& sd) {
   sd = std::sqrt(ss / static_cast<double>(v.size() - 1));
 }
 
-namespace {
-
-nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
-
 nlohmann::json bond_to_json(const dem::BondParams& b) {
   return {{"kn_N_per_m3", b.normal_stiffness}, {"kt_N_per_m3", b.shear_stiffness},
           {"sigma_max_Pa", b.tensile_strength}, {"tau_max_Pa", b.shear_strength}, {"R_B_m", b.radius}};
 }
+
+namespace {
+
+nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
 // Throws CalibrationError listing every failed run of a batch.
 void require_all_ok(const std::string& what, const std::vector<RunRequest>& req, const std::vector<RunResponse>& res) {

@@ -43,6 +43,8 @@ const char* to_string(BondField f);      // "kn", "kt", "R_B", "sigma_max", "tau
 const char* unit_of(BondField f);        // "N/m^3", "m", "Pa"
 double get(const dem::BondParams& b, BondField f);
 void set(dem::BondParams& b, BondField f, double value);
+// The five calibrated fields, keyed with their units (kn_N_per_m3, kt_N_per_m3, sigma_max_Pa, tau_max_Pa, R_B_m).
+nlohmann::json bond_to_json(const dem::BondParams& b);
 
 // One simulator run a stage asks for.
 struct RunRequest {
