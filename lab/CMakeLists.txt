@@ -7,6 +7,7 @@ add_library(stalklab_lab
   crosscheck.cpp
   stalk_params.cpp
   calibration.cpp
+  calibration_workflow.cpp
   # the picking pose and design files
   picking.cpp
   design_file.cpp

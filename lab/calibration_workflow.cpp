@@ -1,0 +1,183 @@
+#include "lab/calibration_workflow.h"
+
+#include <stdexcept>
+
+#include "lab/bend_test.h"
+#include "lab/design_table.h"
+#include "lab/shear_test.h"
+
+namespace stalklab::lab {
+
+DesignLevels builtin_bending_levels() {
+  return {{{"kn", 1.5e11, 2.5e11, 3.5e11}, {"kt", 0.4e11, 0.8e11, 1.2e11}, {"R_B", 0.14e-3, 0.16e-3, 0.18e-3}},
+          {BondField::kNormalStiffness, BondField::kShearStiffness, BondField::kRadius}};
+}
+
+DesignLevels builtin_shear_levels() {
+  return {{{"sigma_max", 0.8e7, 1.2e7, 1.6e7}, {"tau_max", 2.0e6, 4.0e6, 6.0e6}},
+          {BondField::kTensileStrength, BondField::kShearStrength}};
+}
+
+BondField field_of_column(const std::string& column, const std::string& file) {
+  auto starts = [&](const char* p) { return column.rfind(p, 0) == 0; };
+  if (starts("kn")) return BondField::kNormalStiffness;
+  if (starts("kt")) return BondField::kShearStiffness;
+  if (starts("Rj") || starts("R_B") || starts("rb")) return BondField::kRadius;
+  if (starts("sigma")) return BondField::kTensileStrength;
+  if (starts("tau")) return BondField::kShearStrength;
+  throw std::runtime_error(file + ": column '" + column +
+                           "' names no bond parameter (valid prefixes: kn, kt, Rj or R_B, sigma, tau; SI units)");
+}
+
+DesignLevels levels_from_file(const std::string& file) {
+  DesignLevels l;
+  l.factors = factors_from_levels_table(read_design_table(file), "code");
+  for (Factor& f : l.factors) {
+    l.fields.push_back(field_of_column(f.name, file));
+    f.name = to_string(l.fields.back());
+  }
+  return l;
+}
+
+std::vector<std::uint64_t> CalibrationPlan::verification_seeds() const {
+  std::vector<std::uint64_t> seeds;
+  for (int s = 0; s < verify_seeds; ++s) seeds.push_back(kVerificationFirstSeed + static_cast<std::uint64_t>(s));
+  return seeds;
+}
+
+double paper_target(CalibTest test) {
+  return test == CalibTest::kBending ? kPaperBendingStrength : kPaperShearForce;
+}
+
+double tolerance_of(CalibTest test) { return test == CalibTest::kBending ? kBendingTolerance : kShearTolerance; }
+
+nlohmann::json SettingCalibration::to_json() const {
+  nlohmann::json j;
+  for (const std::optional<DesignStageResult>* d : {&bending_design, &shear_design})
+    if (*d) j[(*d)->spec.name + "_design"] = (*d)->to_json();
+  if (direct) j["direct"] = direct->to_json();
+  for (const std::optional<VerificationResult>* v : {&bending_verification, &shear_verification})
+    if (*v) j[std::string("verification_") + to_string((*v)->test)] = (*v)->to_json();
+  if (strength_bound) j["strength_scaling_bound"] = strength_bound->to_json();
+  for (const RateCheck& c : rate_checks) {
+    if (!c.ok) continue;
+    nlohmann::json& rc = j[std::string("rate_check_") + to_string(c.test)];
+    rc = {{"full_speed", c.full_speed}, {"half_speed", c.half_speed}, {"relative_change", c.relative_change}};
+    if (c.linear_zero_speed) rc["linear_zero_speed"] = *c.linear_zero_speed;
+  }
+  j["bond"] = bond_to_json(bond);
+  j["passed"] = passed;
+  return j;
+}
+
+SettingCalibration calibrate_setting(const CalibrationPlan& plan, const dem::BondParams& start, bool torque_feedback,
+                                     const Executor& run, const Executor& run_half_speed,
+                                     CalibrationObserver* observer) {
+  if (!plan.bending && !plan.shear) throw std::invalid_argument("calibration plan: neither bending nor shear");
+  if (plan.verify_seeds < 1)
+    throw std::invalid_argument("calibration plan: verify_seeds " + std::to_string(plan.verify_seeds) +
+                                " (valid: >= 1)");
+  if (plan.check_rate && !run_half_speed)
+    throw std::invalid_argument("calibration plan: a rate check needs a half-speed executor");
+  CalibrationObserver none;
+  CalibrationObserver& obs = observer ? *observer : none;
+  SettingCalibration R;
+  R.torque_feedback = torque_feedback;
+  R.start = start;
+  dem::BondParams bond = start;
+
+  auto design = [&](const DesignStageSpec& spec) {
+    obs.design_started(spec);
+    DesignStageResult r = run_design_stage(spec, run);
+    obs.design_finished(r);
+    bond = r.bond;
+    return r;
+  };
+  if (plan.bending && plan.designs()) {
+    dem::BondParams base = bond;
+    if (plan.shear)  // strengths at the shear design's centre, where the shear stage will look
+      for (std::size_t j = 0; j < plan.shear_levels.factors.size(); ++j)
+        set(base, plan.shear_levels.fields[j], plan.shear_levels.factors[j].centre);
+    R.bending_design = design(make_design_stage("bending", CalibTest::kBending, plan.bending_levels.fields,
+                                                plan.bending_levels.factors, plan.bending_centre,
+                                                kBendingDesignFirstSeed, base, torque_feedback,
+                                                kPaperBendingStrength));
+  }
+  if (plan.shear && plan.designs()) {
+    R.shear_design = design(make_design_stage("shear", CalibTest::kShear, plan.shear_levels.fields,
+                                              plan.shear_levels.factors, plan.shear_centre, kShearDesignFirstSeed,
+                                              bond, torque_feedback, kPaperShearForce));
+  }
+  if (plan.search()) {
+    DirectStageSpec d;
+    d.start = bond;
+    const double lo = plan.designs() ? kDirectLowerAfterDesigns : kDirectLowerFromStart;
+    const double hi = plan.designs() ? kDirectUpperAfterDesigns : kDirectUpperFromStart;
+    // Three multipliers: the stiffness pair and the strength pair keep their ratios; the third moves k_t alone,
+    // i.e. the ratio k_t/k_n, which sets how much of a bond's load an inclined bond carries in shear
+    // (tau/sigma = (k_t/k_n) tan theta under affine strain). Both targets scale with tau_max alike, so only the
+    // ratio can move bending against shear.
+    d.variables = {{"stiffness (k_n, k_t)", {BondField::kNormalStiffness, BondField::kShearStiffness}, lo, hi},
+                   {"strength (sigma_max, tau_max)", {BondField::kTensileStrength, BondField::kShearStrength}, lo, hi},
+                   {"shear stiffness alone (k_t/k_n)", {BondField::kShearStiffness}, lo, hi}};
+    for (CalibTest t : {CalibTest::kBending, CalibTest::kShear})
+      d.targets.push_back({t, paper_target(t), tolerance_of(t)});
+    for (int s = 0; s < plan.direct_seeds; ++s) d.seeds.push_back(kDirectFirstSeed + static_cast<std::uint64_t>(s));
+    d.torque_feedback = torque_feedback;
+    d.max_evaluations = plan.max_evaluations;
+    obs.direct_started(d);
+    R.direct = run_direct_stage(d, run);
+    obs.direct_finished(*R.direct);
+    bond = R.direct->bond;
+  }
+
+  // Verification with packings that no stage above used.
+  std::vector<CalibTest> tests;
+  if (plan.bending) tests.push_back(CalibTest::kBending);
+  if (plan.shear) tests.push_back(CalibTest::kShear);
+  const std::vector<std::uint64_t> vseeds = plan.verification_seeds();
+  R.passed = true;
+  for (CalibTest t : tests) {
+    obs.verification_started(t, vseeds);
+    const VerificationResult v = verify(t, bond, torque_feedback, vseeds, paper_target(t), tolerance_of(t), run);
+    obs.verification_finished(v);
+    R.passed = R.passed && v.passed;
+    (t == CalibTest::kBending ? R.bending_verification : R.shear_verification) = v;
+  }
+  // Whether a common strength factor could close both errors: the ratio of the two means decides it.
+  if (R.bending_verification && R.shear_verification) {
+    R.strength_bound = paper_strength_scaling_bound(R.bending_verification->mean, R.shear_verification->mean);
+    if (R.strength_bound) obs.strength_bound_found(*R.strength_bound, *R.bending_verification, *R.shear_verification);
+  }
+  if (plan.check_rate) {
+    std::vector<RunRequest> req;
+    for (CalibTest t : tests) req.push_back({t, bond, kRateCheckSeed, torque_feedback});
+    obs.rate_check_started(kRateCheckSeed);
+    const std::vector<RunResponse> fast = run(req);   // the verification's runs again (a cache reuses them)
+    const std::vector<RunResponse> slow = run_half_speed(req);
+    if (fast.size() != req.size() || slow.size() != req.size())
+      throw CalibrationError("rate check: the executors returned " + std::to_string(fast.size()) + " and " +
+                             std::to_string(slow.size()) + " responses for " + std::to_string(req.size()) + " runs");
+    for (std::size_t i = 0; i < req.size(); ++i) {
+      RateCheck c;
+      c.test = req[i].test;
+      c.ok = slow[i].ok && fast[i].ok;
+      if (!c.ok) {
+        c.error = slow[i].error;
+        R.rate_checks.push_back(c);
+        continue;
+      }
+      c.full_speed = fast[i].value;
+      c.half_speed = slow[i].value;
+      c.relative_change = c.half_speed / c.full_speed - 1.0;
+      if (c.test == CalibTest::kBending && !plan.bending_zero_speed)  // (with it, both are limits already)
+        c.linear_zero_speed = linear_zero_speed_limit(c.full_speed, c.half_speed);
+      R.rate_checks.push_back(c);
+    }
+    obs.rate_check_finished(R.rate_checks);
+  }
+  R.bond = bond;
+  return R;
+}
+
+}  // namespace stalklab::lab

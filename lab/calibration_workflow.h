@@ -1,0 +1,148 @@
+// The calibration workflow of one bond torque-feedback setting: which stages of lab/calibration.h run, on which
+// factor levels, packing seeds, search bounds, targets and tolerances, and the verification and loading-rate check
+// that follow them. `stalklab calibrate` (apps/cmd_calibrate.cpp) runs it with separate processes and prints its
+// progress and report; tests run it with synthetic executors.
+//
+// Order of the stages (each optional, as the plan says):
+//   1. bending response-surface stage: Box–Behnken over (k_n, k_t, R_B), strengths held at the shear levels' centre;
+//   2. shear response-surface stage: 3x3 over (sigma_max, tau_max), stiffness from stage 1;
+//   3. direct search on the simulator, both targets at once (needs both tests);
+//   4. verification of the result on packings no stage used, one test after the other;
+//   5. the strength-scaling bound of the two verified means (both tests only);
+//   6. the loading-rate check: the verification's first packing again at half the loading speed.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "dem/model.h"
+#include "lab/calibration.h"
+#include "lab/doe.h"
+
+namespace stalklab::lab {
+
+// ---- packing seeds ----
+// Every stage draws its packings from a range of its own, so that no packing serves two stages and the
+// verification's packings (1..N) are ones that nothing was fitted or searched on. A design stage takes one seed per
+// run (first seed, first seed + 1, ...); the ranges leave room for 999 runs or packings each.
+inline constexpr std::uint64_t kBendingDesignFirstSeed = 1000;
+inline constexpr std::uint64_t kShearDesignFirstSeed = 2000;
+inline constexpr std::uint64_t kDirectFirstSeed = 3000;
+inline constexpr std::uint64_t kVerificationFirstSeed = 1;
+// The rate check reruns the verification's first packing, whose full-speed run the verification made already.
+inline constexpr std::uint64_t kRateCheckSeed = kVerificationFirstSeed;
+
+// ---- bounds of the direct search's multipliers (relative to its start bond set) ----
+// From the response surfaces' answer the search stays near it; from a start file alone it may have to go further.
+inline constexpr double kDirectLowerAfterDesigns = 0.6, kDirectUpperAfterDesigns = 1.6;
+inline constexpr double kDirectLowerFromStart = 0.4, kDirectUpperFromStart = 2.5;
+
+// ---- factor levels of a response-surface stage ----
+struct DesignLevels {
+  std::vector<Factor> factors;           // natural units (SI), named as to_string(BondField)
+  std::vector<BondField> fields;         // the bond parameter each factor sets (one per factor)
+};
+
+// Built-in levels for StalkLab's default stalk (random packing, r = 0.2 mm). The paper's levels (Tables 3 and 6)
+// were chosen for EDEM and its packing; on this stalk they give a bending strength about 2.7 times and a shear
+// force about 10 times the measured ones (docs/validation/edem_crosscheck.md), so the design is centred where
+// this engine meets the targets (found with single runs, see the calibration report). levels_from_file takes the
+// paper's own tables instead.
+DesignLevels builtin_bending_levels();   // k_n, k_t [N/m^3], R_B [m]
+DesignLevels builtin_shear_levels();     // sigma_max, tau_max [Pa]
+
+// The bond parameter a levels-table column names, by its prefix (kn, kt, Rj or R_B or rb, sigma, tau; SI values).
+// Throws std::runtime_error naming the file, the column and the valid prefixes.
+BondField field_of_column(const std::string& column, const std::string& file);
+
+// A levels table (lab/design_table.h, a "code" column of -1/0/1 and one column per factor, e.g. the paper's
+// Table 3 or Table 6); each factor is renamed after the bond parameter it sets.
+DesignLevels levels_from_file(const std::string& file);
+
+// ---- the plan ----
+struct CalibrationPlan {
+  bool bending = true;                   // calibrate and verify the bending strength (target 6.75 MPa)
+  bool shear = true;                     // calibrate and verify the maximum shear force (target 8.62 N)
+  bool direct_only = false;              // no response-surface stages: the direct search starts from the start set
+  bool verify_only = false;              // no designs and no search: verify the start set as it is
+  DesignLevels bending_levels = builtin_bending_levels();
+  DesignLevels shear_levels = builtin_shear_levels();
+  int bending_centre = 3;                // centre runs of the bending design (>= 1; each its own packing)
+  int shear_centre = 2;                  // centre runs of the shear design (>= 1)
+  int direct_seeds = 1;                  // packings averaged per direct-search evaluation (>= 1)
+  int max_evaluations = 8;               // direct-search budget (simulator evaluations); 0: no direct search
+  int verify_seeds = 3;                  // packings of the verification (>= 1): seeds 1..verify_seeds
+  bool check_rate = true;                // the loading-rate check after the verification
+  // The executor's bending responses are already linear zero-speed limits (of a run at the probe speed and one at
+  // half of it), so the rate check adds no limit of its own.
+  bool bending_zero_speed = false;
+
+  bool designs() const { return !direct_only && !verify_only; }
+  bool search() const { return bending && shear && max_evaluations > 0 && !verify_only; }
+  std::vector<std::uint64_t> verification_seeds() const;  // kVerificationFirstSeed, +1, ... (verify_seeds of them)
+};
+
+// The paper's target of a test (sigma_c [Pa] or F_max [N]) and the calibration's relative tolerance on it.
+double paper_target(CalibTest test);
+double tolerance_of(CalibTest test);     // kBendingTolerance or kShearTolerance
+
+// ---- the result ----
+// One test of the loading-rate check: the verification's first packing at full and at half the loading speed.
+struct RateCheck {
+  CalibTest test = CalibTest::kBending;
+  bool ok = false;                       // both runs succeeded
+  std::string error;                     // the half-speed run's error when !ok (empty if only the full one failed)
+  double full_speed = 0.0;               // response at the protocol's speed (sigma_c [Pa] or F_max [N])
+  double half_speed = 0.0;               // response at half of it
+  double relative_change = 0.0;          // half_speed / full_speed - 1
+  // Bending only (and only when the responses are not limits already): linear_zero_speed_limit of the two [Pa].
+  std::optional<double> linear_zero_speed;
+};
+
+struct SettingCalibration {
+  bool torque_feedback = true;
+  dem::BondParams start;                 // the bond set the workflow started from
+  std::optional<DesignStageResult> bending_design, shear_design;
+  std::optional<DirectStageResult> direct;
+  std::optional<VerificationResult> bending_verification, shear_verification;
+  std::optional<StrengthScalingBound> strength_bound;  // both tests verified and both means positive
+  std::vector<RateCheck> rate_checks;    // bending first; empty when the plan has no rate check
+  dem::BondParams bond;                  // the result: the last stage's bond set, the one verified
+  bool passed = false;                   // every verified test within its tolerance
+
+  // The setting's object in calibration.json: "<stage>_design", "direct", "verification_<test>",
+  // "strength_scaling_bound", "rate_check_<test>" (successful checks only) where present, "bond", "passed".
+  nlohmann::json to_json() const;
+};
+
+// Called as the stages start and finish (from the calling thread, between executor batches), so that a caller
+// can report progress and keep each stage's outputs as soon as it exists. Every method does nothing by default.
+class CalibrationObserver {
+ public:
+  virtual ~CalibrationObserver() = default;
+  virtual void design_started(const DesignStageSpec& /*spec*/) {}
+  virtual void design_finished(const DesignStageResult& /*result*/) {}
+  virtual void direct_started(const DirectStageSpec& /*spec*/) {}
+  virtual void direct_finished(const DirectStageResult& /*result*/) {}
+  virtual void verification_started(CalibTest /*test*/, const std::vector<std::uint64_t>& /*seeds*/) {}
+  virtual void verification_finished(const VerificationResult& /*result*/) {}
+  virtual void strength_bound_found(const StrengthScalingBound& /*bound*/, const VerificationResult& /*bending*/,
+                                    const VerificationResult& /*shear*/) {}
+  virtual void rate_check_started(std::uint64_t /*seed*/) {}
+  virtual void rate_check_finished(const std::vector<RateCheck>& /*checks*/) {}
+};
+
+// Runs the plan for one torque-feedback setting from `start`: every run through `run`, the rate check's
+// half-speed runs (both tests at half the loading speed) through `run_half_speed`, which may be empty when the
+// plan has no rate check. Throws CalibrationError when a stage's runs fail (lab/calibration.h) and
+// std::invalid_argument for a plan without a test, with verify_seeds < 1, or with a rate check but no half-speed
+// executor.
+SettingCalibration calibrate_setting(const CalibrationPlan& plan, const dem::BondParams& start, bool torque_feedback,
+                                     const Executor& run, const Executor& run_half_speed,
+                                     CalibrationObserver* observer = nullptr);
+
+}  // namespace stalklab::lab

@@ -1,0 +1,374 @@
+// The calibration workflow (lab/calibration_workflow.h) driven by a synthetic stalk that logs every run it is asked
+// for: which stages run and in what order, on which packing seeds, with which targets, tolerances and search bounds,
+// and what verification and the rate check make of the responses.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <set>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "lab/bend_test.h"
+#include "lab/calibration_workflow.h"
+#include "lab/shear_test.h"
+
+namespace stalklab::lab {
+namespace {
+
+// One run the synthetic stalk was asked for.
+struct LoggedRun {
+  CalibTest test = CalibTest::kBending;
+  std::uint64_t seed = 0;
+  bool half_speed = false;
+  bool torque_feedback = true;
+  dem::BondParams bond;
+};
+
+// Responses are power laws of the bond parameters about the built-in levels' centres, equal to the paper's targets
+// times `bending_at_centre` / `shear_at_centre` there, times a packing factor 1 + scatter * u(seed) with u in
+// [-1, 1). The half-speed executor multiplies them by `half_speed_factor`.
+struct SyntheticStalk {
+  double bending_at_centre = 1.0, shear_at_centre = 1.0;
+  double scatter = 0.01;
+  double half_speed_factor = 0.97;
+  std::string half_speed_error;          // non-empty: the half-speed bending runs fail with it
+  std::vector<LoggedRun> log;
+
+  double packing(std::uint64_t seed) const {
+    const double u = static_cast<double>((seed * 2654435761u) % 1000u) / 500.0 - 1.0;
+    return 1.0 + scatter * u;
+  }
+  double bending(const dem::BondParams& b) const {
+    return kPaperBendingStrength * bending_at_centre * std::pow(b.normal_stiffness / 2.5e11, 0.6) *
+           std::pow(b.radius / 0.16e-3, 0.5) * std::pow(b.tensile_strength / 1.2e7, 0.3);
+  }
+  double shear(const dem::BondParams& b) const {
+    return kPaperShearForce * shear_at_centre * std::pow(b.tensile_strength / 1.2e7, 0.7) *
+           std::pow(b.shear_strength / 4.0e6, 0.25) * std::pow(b.shear_stiffness / 0.8e11, 0.1);
+  }
+  Executor executor(bool half_speed) {
+    return [this, half_speed](const std::vector<RunRequest>& req) {
+      std::vector<RunResponse> res;
+      for (const RunRequest& q : req) {
+        log.push_back({q.test, q.seed, half_speed, q.torque_feedback, q.bond});
+        RunResponse r;
+        if (half_speed && q.test == CalibTest::kBending && !half_speed_error.empty()) {
+          r.error = half_speed_error;
+        } else {
+          r.ok = true;
+          r.value = (q.test == CalibTest::kBending ? bending(q.bond) : shear(q.bond)) * packing(q.seed) *
+                    (half_speed ? half_speed_factor : 1.0);
+        }
+        res.push_back(r);
+      }
+      return res;
+    };
+  }
+};
+
+// Records each callback with the number of runs logged when it came, so that a stage's runs are a slice of the log.
+struct Recorder final : CalibrationObserver {
+  const std::vector<LoggedRun>* log = nullptr;
+  std::vector<std::pair<std::string, std::size_t>> events;
+
+  void note(std::string what) { events.emplace_back(std::move(what), log->size()); }
+  void design_started(const DesignStageSpec& s) override { note(s.name + " design started"); }
+  void design_finished(const DesignStageResult& r) override { note(r.spec.name + " design finished"); }
+  void direct_started(const DirectStageSpec&) override { note("direct started"); }
+  void direct_finished(const DirectStageResult&) override { note("direct finished"); }
+  void verification_started(CalibTest t, const std::vector<std::uint64_t>&) override {
+    note(std::string(to_string(t)) + " verification started");
+  }
+  void verification_finished(const VerificationResult& v) override {
+    note(std::string(to_string(v.test)) + " verification finished");
+  }
+  void strength_bound_found(const StrengthScalingBound&, const VerificationResult&,
+                            const VerificationResult&) override {
+    note("strength bound");
+  }
+  void rate_check_started(std::uint64_t) override { note("rate check started"); }
+  void rate_check_finished(const std::vector<RateCheck>&) override { note("rate check finished"); }
+
+  std::vector<std::string> names() const {
+    std::vector<std::string> n;
+    for (const auto& e : events) n.push_back(e.first);
+    return n;
+  }
+  // The runs logged between two events.
+  std::vector<LoggedRun> between(const std::string& from, const std::string& to) const {
+    std::size_t a = 0, b = 0;
+    for (const auto& e : events) {
+      if (e.first == from) a = e.second;
+      if (e.first == to) b = e.second;
+    }
+    return {log->begin() + static_cast<std::ptrdiff_t>(a), log->begin() + static_cast<std::ptrdiff_t>(b)};
+  }
+};
+
+// The built-in levels' centres (k_n, k_t, R_B; sigma_max, tau_max).
+dem::BondParams centre_bond() {
+  dem::BondParams b;
+  for (const DesignLevels& l : {builtin_bending_levels(), builtin_shear_levels()})
+    for (std::size_t j = 0; j < l.factors.size(); ++j) set(b, l.fields[j], l.factors[j].centre);
+  return b;
+}
+
+std::set<std::string> keys_of(const nlohmann::json& j) {
+  std::set<std::string> k;
+  for (auto it = j.begin(); it != j.end(); ++it) k.insert(it.key());
+  return k;
+}
+
+// Every run of `runs` is of `test` at full speed, and their seeds are first, first + 1, ... in order.
+void expect_consecutive_seeds(const std::vector<LoggedRun>& runs, CalibTest test, std::uint64_t first,
+                              std::size_t count, const char* stage) {
+  ASSERT_EQ(runs.size(), count) << stage;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    EXPECT_EQ(runs[i].test, test) << stage << " run " << i;
+    EXPECT_EQ(runs[i].seed, first + i) << stage << " run " << i;
+    EXPECT_FALSE(runs[i].half_speed) << stage << " run " << i;
+  }
+}
+
+TEST(CalibrationWorkflow, TheFullPlanRunsEveryStageInOrderOnItsOwnPackings) {
+  SyntheticStalk stalk;
+  Recorder rec;
+  rec.log = &stalk.log;
+  CalibrationPlan plan;
+  plan.direct_seeds = 2;
+  plan.max_evaluations = 8;
+  const SettingCalibration r =
+      calibrate_setting(plan, centre_bond(), false, stalk.executor(false), stalk.executor(true), &rec);
+
+  EXPECT_EQ(rec.names(), (std::vector<std::string>{
+                             "bending design started", "bending design finished", "shear design started",
+                             "shear design finished", "direct started", "direct finished",
+                             "bending verification started", "bending verification finished",
+                             "shear verification started", "shear verification finished", "strength bound",
+                             "rate check started", "rate check finished"}));
+  // Seeds: each stage its own range; the design stages one packing per run (Box–Behnken: 12 + 3 centre runs;
+  // 3x3: 9 with one centre run + 1 more).
+  expect_consecutive_seeds(rec.between("bending design started", "bending design finished"), CalibTest::kBending,
+                           1000, 15, "bending design");
+  expect_consecutive_seeds(rec.between("shear design started", "shear design finished"), CalibTest::kShear, 2000,
+                           10, "shear design");
+  const std::vector<LoggedRun> direct = rec.between("direct started", "direct finished");
+  ASSERT_FALSE(direct.empty());
+  for (const LoggedRun& q : direct) EXPECT_TRUE(q.seed == 3000 || q.seed == 3001) << q.seed;
+  expect_consecutive_seeds(rec.between("bending verification started", "bending verification finished"),
+                           CalibTest::kBending, 1, 3, "bending verification");
+  expect_consecutive_seeds(rec.between("shear verification started", "shear verification finished"),
+                           CalibTest::kShear, 1, 3, "shear verification");
+  ASSERT_TRUE(r.bending_design && r.shear_design && r.direct && r.bending_verification && r.shear_verification);
+  EXPECT_EQ(r.direct->spec.seeds, (std::vector<std::uint64_t>{3000, 3001}));
+  EXPECT_EQ(r.bending_verification->seeds, (std::vector<std::uint64_t>{1, 2, 3}));
+  for (const LoggedRun& q : stalk.log) EXPECT_FALSE(q.torque_feedback);
+
+  // The bending design holds the strengths at the shear design's centre; the shear design starts from the bending
+  // answer's stiffness; the search from the shear answer; the verification checks the search's answer.
+  EXPECT_EQ(r.bending_design->spec.base.tensile_strength, 1.2e7);
+  EXPECT_EQ(r.bending_design->spec.base.shear_strength, 4.0e6);
+  EXPECT_EQ(r.shear_design->spec.base.normal_stiffness, r.bending_design->bond.normal_stiffness);
+  EXPECT_EQ(r.direct->spec.start.tensile_strength, r.shear_design->bond.tensile_strength);
+  EXPECT_EQ(r.bond.normal_stiffness, r.direct->bond.normal_stiffness);
+  for (const LoggedRun& q : rec.between("bending verification started", "shear verification finished"))
+    EXPECT_EQ(q.bond.shear_strength, r.direct->bond.shear_strength);
+
+  // Targets and tolerances: the paper's means within the calibration's tolerances, in the search and in the
+  // verification alike; the search's multipliers within the bounds that follow the designs.
+  EXPECT_EQ(r.bending_design->spec.target, kPaperBendingStrength);
+  EXPECT_EQ(r.shear_design->spec.target, kPaperShearForce);
+  ASSERT_EQ(r.direct->spec.targets.size(), 2u);
+  EXPECT_EQ(r.direct->spec.targets[0].test, CalibTest::kBending);
+  EXPECT_EQ(r.direct->spec.targets[0].target, kPaperBendingStrength);
+  EXPECT_EQ(r.direct->spec.targets[0].tolerance, kBendingTolerance);
+  EXPECT_EQ(r.direct->spec.targets[1].test, CalibTest::kShear);
+  EXPECT_EQ(r.direct->spec.targets[1].target, kPaperShearForce);
+  EXPECT_EQ(r.direct->spec.targets[1].tolerance, kShearTolerance);
+  EXPECT_EQ(r.bending_verification->tolerance, 0.02);
+  EXPECT_EQ(r.shear_verification->tolerance, 0.03);
+  ASSERT_EQ(r.direct->spec.variables.size(), 3u);
+  for (const DirectVariable& v : r.direct->spec.variables) {
+    EXPECT_EQ(v.lower, 0.6) << v.name;
+    EXPECT_EQ(v.upper, 1.6) << v.name;
+  }
+
+  // The rate check: the verification's first packing again, at both speeds; bending adds its zero-speed limit.
+  const std::vector<LoggedRun> rate = rec.between("rate check started", "rate check finished");
+  ASSERT_EQ(rate.size(), 4u);
+  for (std::size_t i = 0; i < rate.size(); ++i) {
+    EXPECT_EQ(rate[i].seed, 1u);
+    EXPECT_EQ(rate[i].half_speed, i >= 2);  // full-speed batch first
+  }
+  ASSERT_EQ(r.rate_checks.size(), 2u);
+  const RateCheck& rb = r.rate_checks[0];
+  EXPECT_TRUE(rb.ok);
+  EXPECT_NEAR(rb.relative_change, -0.03, 1e-12);
+  ASSERT_TRUE(rb.linear_zero_speed);
+  EXPECT_DOUBLE_EQ(*rb.linear_zero_speed, 2.0 * rb.half_speed - rb.full_speed);
+  EXPECT_DOUBLE_EQ(rb.full_speed, r.bending_verification->values[0]);
+  EXPECT_FALSE(r.rate_checks[1].linear_zero_speed);
+
+  const nlohmann::json j = r.to_json();
+  EXPECT_EQ(keys_of(j), (std::set<std::string>{"bending_design", "shear_design", "direct", "verification_bending",
+                                                "verification_shear", "strength_scaling_bound", "rate_check_bending",
+                                                "rate_check_shear", "bond", "passed"}));
+  EXPECT_EQ(j["verification_shear"], r.shear_verification->to_json());
+  EXPECT_EQ(j["direct"], r.direct->to_json());
+  EXPECT_EQ(j["rate_check_bending"]["linear_zero_speed"].get<double>(), *rb.linear_zero_speed);
+  EXPECT_FALSE(j["rate_check_shear"].contains("linear_zero_speed"));
+  EXPECT_EQ(j["passed"].get<bool>(), r.passed);
+}
+
+// verify_only with a synthetic stalk that has no packing scatter: the mean is exactly the response at the start.
+SettingCalibration verify_at(double bending_at_centre, double shear_at_centre) {
+  SyntheticStalk stalk;
+  stalk.scatter = 0.0;
+  stalk.bending_at_centre = bending_at_centre;
+  stalk.shear_at_centre = shear_at_centre;
+  CalibrationPlan plan;
+  plan.verify_only = true;
+  plan.check_rate = false;
+  plan.verify_seeds = 2;
+  SettingCalibration r = calibrate_setting(plan, centre_bond(), true, stalk.executor(false), Executor{});
+  EXPECT_EQ(stalk.log.size(), 4u);  // the verification's runs only
+  for (const LoggedRun& q : stalk.log) EXPECT_LE(q.seed, 2u);
+  return r;
+}
+
+TEST(CalibrationWorkflow, VerificationPassesOnlyWithinTheCalibrationsTolerances) {
+  // bending within 2 %, shear within 3 %, both needed
+  const SettingCalibration inside = verify_at(1.019, 0.971);
+  EXPECT_TRUE(inside.bending_verification->passed);
+  EXPECT_TRUE(inside.shear_verification->passed);
+  EXPECT_TRUE(inside.passed);
+  EXPECT_TRUE(inside.to_json()["passed"].get<bool>());
+  EXPECT_FALSE(inside.bending_design || inside.shear_design || inside.direct);
+  EXPECT_EQ(inside.bond.normal_stiffness, centre_bond().normal_stiffness);  // verified as it is
+
+  const SettingCalibration bending_out = verify_at(1.021, 1.0);
+  EXPECT_FALSE(bending_out.bending_verification->passed);
+  EXPECT_TRUE(bending_out.shear_verification->passed);
+  EXPECT_FALSE(bending_out.passed);
+  EXPECT_FALSE(bending_out.to_json()["passed"].get<bool>());
+
+  const SettingCalibration shear_out = verify_at(1.0, 1.031);
+  EXPECT_TRUE(shear_out.bending_verification->passed);
+  EXPECT_FALSE(shear_out.shear_verification->passed);
+  EXPECT_FALSE(shear_out.passed);
+  // 3 % shear error with 0 bending error: a common strength factor reaches both (ratio within the bound)
+  ASSERT_TRUE(shear_out.strength_bound);
+  EXPECT_TRUE(shear_out.strength_bound->reachable);
+}
+
+TEST(CalibrationWorkflow, DirectOnlySearchesWiderBoundsFromTheStart) {
+  SyntheticStalk stalk;
+  Recorder rec;
+  rec.log = &stalk.log;
+  CalibrationPlan plan;
+  plan.direct_only = true;
+  plan.check_rate = false;
+  const dem::BondParams start = centre_bond();
+  const SettingCalibration r = calibrate_setting(plan, start, true, stalk.executor(false), Executor{}, &rec);
+  EXPECT_EQ(rec.names(), (std::vector<std::string>{
+                             "direct started", "direct finished", "bending verification started",
+                             "bending verification finished", "shear verification started",
+                             "shear verification finished", "strength bound"}));
+  ASSERT_TRUE(r.direct);
+  EXPECT_EQ(r.direct->spec.start.normal_stiffness, start.normal_stiffness);
+  EXPECT_EQ(r.direct->spec.seeds, (std::vector<std::uint64_t>{3000}));
+  EXPECT_EQ(r.direct->spec.max_evaluations, 8);
+  for (const DirectVariable& v : r.direct->spec.variables) {
+    EXPECT_EQ(v.lower, 0.4) << v.name;
+    EXPECT_EQ(v.upper, 2.5) << v.name;
+  }
+  EXPECT_EQ(keys_of(r.to_json()), (std::set<std::string>{"direct", "verification_bending", "verification_shear",
+                                                          "strength_scaling_bound", "bond", "passed"}));
+}
+
+TEST(CalibrationWorkflow, ShearAloneRunsItsDesignFromTheStartAndNoSearch) {
+  SyntheticStalk stalk;
+  Recorder rec;
+  rec.log = &stalk.log;
+  CalibrationPlan plan;
+  plan.bending = false;
+  plan.bending_zero_speed = true;  // no limit of its own either way: shear has none
+  const dem::BondParams start = centre_bond();
+  const SettingCalibration r = calibrate_setting(plan, start, true, stalk.executor(false), stalk.executor(true), &rec);
+  EXPECT_EQ(rec.names(), (std::vector<std::string>{"shear design started", "shear design finished",
+                                                   "shear verification started", "shear verification finished",
+                                                   "rate check started", "rate check finished"}));
+  ASSERT_TRUE(r.shear_design);
+  EXPECT_EQ(r.shear_design->spec.base.normal_stiffness, start.normal_stiffness);
+  for (const LoggedRun& q : stalk.log) EXPECT_EQ(q.test, CalibTest::kShear);
+  EXPECT_FALSE(r.direct || r.bending_verification || r.strength_bound);
+  ASSERT_EQ(r.rate_checks.size(), 1u);
+  EXPECT_EQ(keys_of(r.to_json()), (std::set<std::string>{"shear_design", "verification_shear", "rate_check_shear",
+                                                          "bond", "passed"}));
+}
+
+TEST(CalibrationWorkflow, AFailedHalfSpeedRunIsReportedAndNotStored) {
+  SyntheticStalk stalk;
+  stalk.half_speed_error = "exit status 1";
+  CalibrationPlan plan;
+  plan.verify_only = true;
+  plan.verify_seeds = 2;
+  const SettingCalibration r =
+      calibrate_setting(plan, centre_bond(), true, stalk.executor(false), stalk.executor(true));
+  ASSERT_EQ(r.rate_checks.size(), 2u);
+  EXPECT_FALSE(r.rate_checks[0].ok);
+  EXPECT_EQ(r.rate_checks[0].error, "exit status 1");
+  EXPECT_TRUE(r.rate_checks[1].ok);
+  const nlohmann::json j = r.to_json();
+  EXPECT_FALSE(j.contains("rate_check_bending"));
+  EXPECT_TRUE(j.contains("rate_check_shear"));
+}
+
+TEST(CalibrationWorkflow, ZeroSpeedResponsesGetNoSecondLimit) {
+  SyntheticStalk stalk;
+  CalibrationPlan plan;
+  plan.verify_only = true;
+  plan.verify_seeds = 2;
+  plan.bending_zero_speed = true;
+  const SettingCalibration r =
+      calibrate_setting(plan, centre_bond(), true, stalk.executor(false), stalk.executor(true));
+  ASSERT_EQ(r.rate_checks.size(), 2u);
+  EXPECT_TRUE(r.rate_checks[0].ok);
+  EXPECT_FALSE(r.rate_checks[0].linear_zero_speed);
+  EXPECT_FALSE(r.to_json()["rate_check_bending"].contains("linear_zero_speed"));
+}
+
+TEST(CalibrationWorkflow, PlansThatCannotRunAreRefused) {
+  SyntheticStalk stalk;
+  CalibrationPlan plan;
+  plan.verify_only = true;
+  EXPECT_THROW(calibrate_setting(plan, centre_bond(), true, stalk.executor(false), Executor{}), std::invalid_argument);
+  plan.check_rate = false;
+  plan.verify_seeds = 0;
+  EXPECT_THROW(calibrate_setting(plan, centre_bond(), true, stalk.executor(false), Executor{}), std::invalid_argument);
+  plan.verify_seeds = 2;
+  plan.bending = plan.shear = false;
+  EXPECT_THROW(calibrate_setting(plan, centre_bond(), true, stalk.executor(false), Executor{}), std::invalid_argument);
+  EXPECT_TRUE(stalk.log.empty());
+}
+
+TEST(CalibrationWorkflow, LevelsNameTheBondParameters) {
+  EXPECT_EQ(field_of_column("kn_N_per_m3", "t.csv"), BondField::kNormalStiffness);
+  EXPECT_EQ(field_of_column("Rj_m", "t.csv"), BondField::kRadius);
+  EXPECT_EQ(field_of_column("tau_max_Pa", "t.csv"), BondField::kShearStrength);
+  try {
+    field_of_column("density", "t.csv");
+    FAIL() << "no throw";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("t.csv: column 'density'"), std::string::npos) << e.what();
+  }
+  for (const DesignLevels& l : {builtin_bending_levels(), builtin_shear_levels()}) {
+    ASSERT_EQ(l.factors.size(), l.fields.size());
+    for (std::size_t j = 0; j < l.fields.size(); ++j) EXPECT_EQ(l.factors[j].name, to_string(l.fields[j]));
+  }
+}
+
+}  // namespace
+}  // namespace stalklab::lab
