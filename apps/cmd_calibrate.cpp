@@ -17,7 +17,7 @@
 #include "apps/process_pool.h"
 #include "dem/constants.h"
 #include "lab/bend_test.h"
-#include "lab/design_table.h"
+#include "lab/calibration_workflow.h"
 #include "lab/shear_test.h"
 
 namespace stalklab::app {
@@ -133,44 +133,10 @@ lab::Executor make_process_executor(const fs::path& runs_dir, const dem::StalkSp
 
 namespace {
 
-using lab::BondField;
 using lab::CalibTest;
 
 double now_s() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-
-// Built-in levels for StalkLab's default stalk (random packing, r = 0.2 mm). The paper's levels (Tables 3 and 6)
-// were chosen for EDEM and its packing; on this stalk they give a bending strength about 2.7 times and a shear
-// force about 10 times the measured ones (docs/validation/edem_crosscheck.md), so the design is centred where
-// this engine meets the targets (found with single runs, see the calibration report). --levels-* take the
-// paper's own tables instead.
-std::vector<lab::Factor> builtin_bending_levels() {
-  return {{"kn", 1.5e11, 2.5e11, 3.5e11}, {"kt", 0.4e11, 0.8e11, 1.2e11}, {"R_B", 0.14e-3, 0.16e-3, 0.18e-3}};
-}
-std::vector<lab::Factor> builtin_shear_levels() {
-  return {{"sigma_max", 0.8e7, 1.2e7, 1.6e7}, {"tau_max", 2.0e6, 4.0e6, 6.0e6}};
-}
-
-BondField field_of_column(const std::string& col, const std::string& file) {
-  auto starts = [&](const char* p) { return col.rfind(p, 0) == 0; };
-  if (starts("kn")) return BondField::kNormalStiffness;
-  if (starts("kt")) return BondField::kShearStiffness;
-  if (starts("Rj") || starts("R_B") || starts("rb")) return BondField::kRadius;
-  if (starts("sigma")) return BondField::kTensileStrength;
-  if (starts("tau")) return BondField::kShearStrength;
-  throw std::runtime_error(file + ": column '" + col +
-                           "' names no bond parameter (valid prefixes: kn, kt, Rj or R_B, sigma, tau; SI units)");
-}
-
-void levels_from_file(const std::string& file, std::vector<lab::Factor>& factors, std::vector<BondField>& fields) {
-  const lab::DesignTable t = lab::read_design_table(file);
-  factors = lab::factors_from_levels_table(t, "code");
-  fields.clear();
-  for (lab::Factor& f : factors) {
-    fields.push_back(field_of_column(f.name, file));
-    f.name = lab::to_string(fields.back());
-  }
 }
 
 std::string design_csv(const lab::DesignStageResult& r) {
@@ -259,239 +225,274 @@ std::string bond_line(const dem::BondParams& b) {
   return buf;
 }
 
-struct SettingResult {
-  bool feedback = true;
-  nlohmann::json json;
-  std::string markdown;
-  dem::BondParams bond;
-  bool passed = false;
-  bool verified_bending = false, verified_shear = false;
+// Response scale and unit of a test in the progress and the report: sigma_c in MPa, F_max in N.
+struct ResponseUnit {
+  double scale;
+  const char* unit;
+};
+ResponseUnit response_unit(CalibTest t) {
+  return t == CalibTest::kBending ? ResponseUnit{1e-6, "MPa"} : ResponseUnit{1.0, "N"};
+}
+
+const char* stage_title(const lab::DesignStageSpec& spec) {
+  return spec.test == CalibTest::kBending ? "Bending: Box–Behnken design over (k_n, k_t, R_B)"
+                                          : "Shear: 3x3 design over (sigma_max, tau_max)";
+}
+
+int centre_runs(const lab::DesignStageSpec& spec) {
+  return static_cast<int>((spec.coded.rowwise().squaredNorm().array() == 0.0).count());
+}
+
+std::string strength_scaling_text(const lab::StrengthScalingBound& sb, const lab::VerificationResult& vb,
+                                  const lab::VerificationResult& vs) {
+  char b[900];
+  std::snprintf(b, sizeof b,
+                "bending / shear of the means: %.4g MPa/N (the targets: %.4g MPa/N). Scaling sigma_max and "
+                "tau_max together moves both tests alike, so at best (x%.3f) it leaves %+.1f %% / %+.1f %%; "
+                "both tolerances are in reach only for a ratio in [%.4g, %.4g] MPa/N: %s",
+                sb.ratio * 1e-6, sb.target_ratio * 1e-6, sb.best_scale, 100 * (sb.best_scale * vb.mean / vb.target - 1),
+                100 * (sb.best_scale * vs.mean / vs.target - 1), sb.ratio_low * 1e-6, sb.ratio_high * 1e-6,
+                sb.reachable ? "in reach" : "out of reach by the strengths alone (the ratio itself has to move; "
+                                            "see docs/calibration/bond_ratio_study.md)");
+  return b;
+}
+
+// The progress of one setting on stdout as its stages start and finish; each design stage's table and plots are
+// written as soon as the stage is done, so that a later stage's failure keeps them.
+class SettingProgress final : public lab::CalibrationObserver {
+ public:
+  SettingProgress(std::string tag, fs::path dir) : tag_(std::move(tag)), dir_(std::move(dir)) {}
+  const std::vector<std::string>& plot_notes() const { return plot_notes_; }
+
+  void design_started(const lab::DesignStageSpec& spec) override {
+    const ResponseUnit u = response_unit(spec.test);
+    std::printf("\n[%s] %s: %d runs (%d centre runs, every run its own packing), target %.4g %s\n", tag_.c_str(),
+                stage_title(spec), static_cast<int>(spec.coded.rows()), centre_runs(spec), spec.target * u.scale,
+                u.unit);
+    std::fflush(stdout);
+  }
+  void design_finished(const lab::DesignStageResult& r) override {
+    const ResponseUnit u = response_unit(r.spec.test);
+    lab::print_response_surface(std::cout, r.surface);
+    write_file_atomic(dir_ / (r.spec.name + "_design.csv"), design_csv(r));
+    plot_stage(dir_, r, plot_notes_);
+    std::printf("[%s] %s optimum (coded %s): %s, predicted %.4g %s; %s\n", tag_.c_str(), r.spec.name.c_str(),
+                nlohmann::json(r.optimum.x).dump().c_str(), bond_line(r.bond).c_str(), r.optimum.value * u.scale,
+                u.unit, r.optimum.note.c_str());
+  }
+  void direct_started(const lab::DirectStageSpec& d) override {
+    std::printf("\n[%s] direct search on the simulator (NLopt BOBYQA, both targets, %d packings per evaluation, at "
+                "most %d evaluations)\n", tag_.c_str(), static_cast<int>(d.seeds.size()), d.max_evaluations);
+    std::fflush(stdout);
+  }
+  void direct_finished(const lab::DirectStageResult& r) override {
+    for (std::size_t i = 0; i < r.history.size(); ++i) {
+      const auto& e = r.history[i];
+      std::string mult_text;
+      for (std::size_t k = 0; k < e.multipliers.size(); ++k) {
+        char m[48];
+        std::snprintf(m, sizeof m, "%sx%.4f", k ? " " : "", e.multipliers[k]);
+        mult_text += m;
+      }
+      std::printf("  evaluation %zu: multipliers %s -> sigma_c %.4g MPa, F_max %.4g N (objective %.3g)\n", i + 1,
+                  mult_text.c_str(), e.means[0] * 1e-6, e.means[1], e.objective);
+    }
+  }
+  void verification_started(CalibTest t, const std::vector<std::uint64_t>& seeds) override {
+    std::printf("\n[%s] verification, %s, %d packings\n", tag_.c_str(), lab::to_string(t),
+                static_cast<int>(seeds.size()));
+    std::fflush(stdout);
+  }
+  void verification_finished(const lab::VerificationResult& v) override {
+    const ResponseUnit u = response_unit(v.test);
+    std::printf("[%s] %s: mean %.4g %s (SD %.3g over %d packings; 95 %% CI of the mean +-%.1f %%), target %.4g %s: "
+                "error %+.2f %% (tolerance %.0f %%) %s; a +-%.0f %% CI at this scatter needs %d packings\n",
+                tag_.c_str(), lab::to_string(v.test), v.mean * u.scale, u.unit, v.sd * u.scale,
+                static_cast<int>(v.seeds.size()), 100 * v.ci95_relative, v.target * u.scale, u.unit,
+                100 * v.relative_error, 100 * v.tolerance, v.passed ? "PASSED" : "FAILED", 100 * v.tolerance,
+                v.packings_for_tolerance);
+  }
+  void strength_bound_found(const lab::StrengthScalingBound& sb, const lab::VerificationResult& vb,
+                            const lab::VerificationResult& vs) override {
+    std::printf("[%s] %s\n", tag_.c_str(), strength_scaling_text(sb, vb, vs).c_str());
+  }
+  void rate_check_started(std::uint64_t seed) override {
+    std::printf("\n[%s] rate check: seed %llu at half the loading speed\n", tag_.c_str(),
+                static_cast<unsigned long long>(seed));
+  }
+  void rate_check_finished(const std::vector<lab::RateCheck>& checks) override {
+    for (const lab::RateCheck& c : checks) {
+      if (!c.ok) continue;
+      std::printf("[%s] %s: %+.2f %% at half speed\n", tag_.c_str(), lab::to_string(c.test), 100 * c.relative_change);
+      if (c.linear_zero_speed) {
+        const double zero = *c.linear_zero_speed;
+        std::printf("[%s] bending, linear in the speed: %.4g MPa at zero speed (%+.2f %% from seed %llu at full "
+                    "speed)\n", tag_.c_str(), zero * 1e-6, 100 * (zero / c.full_speed - 1.0),
+                    static_cast<unsigned long long>(lab::kRateCheckSeed));
+      }
+    }
+  }
+
+ private:
+  std::string tag_;
+  fs::path dir_;
+  std::vector<std::string> plot_notes_;
 };
 
-SettingResult calibrate_setting(const CalibrateOptions& opt, bool feedback, const lab::StalkParameters& start,
-                                const fs::path& out, const RunProtocolSettings& ps) {
-  SettingResult R;
-  R.feedback = feedback;
+void design_markdown(std::ostream& md, const lab::DesignStageResult& r, const std::string& tag) {
+  const ResponseUnit u = response_unit(r.spec.test);
+  std::string held = "Stiffness from the stage before.";
+  if (r.spec.test == CalibTest::kBending) {
+    char b[160];
+    std::snprintf(b, sizeof b, "Strengths held at sigma_max %.4g Pa, tau_max %.4g Pa.", r.spec.base.tensile_strength,
+                  r.spec.base.shear_strength);
+    held = b;
+  }
+  md << "### " << stage_title(r.spec) << "\n\n" << r.spec.coded.rows() << " runs, " << centre_runs(r.spec)
+     << " of them at the centre, every run its own packing seed (" << r.spec.name << "_design.csv). " << held
+     << "\n\nFitted (coded units): `" << r.surface.equation(4) << "`\n\n" << anova_markdown(r.surface)
+     << "\nSeed scatter at the centre (SD): " << r.seed_sd * u.scale << " " << u.unit << ".\n\nOptimum (coded "
+     << nlohmann::json(r.optimum.x).dump() << "): " << bond_line(r.bond) << "; predicted "
+     << r.optimum.value * u.scale << " " << u.unit << ". " << r.optimum.note
+     << "\n\nUncertainty the seed scatter implies (each factor alone):";
+  for (const auto& p : r.spread) md << " " << p.name << " " << p.value << " +- " << p.sd << ";";
+  md << "\n\n![](" << tag << "/" << r.spec.name << "_observed_vs_fitted.png) ![](" << tag << "/" << r.spec.name
+     << "_surface.png)\n\n";
+}
+
+void direct_markdown(std::ostream& md, const lab::DirectStageResult& r, bool after_designs) {
+  const lab::DirectStageSpec& d = r.spec;
+  md << "### Direct search on the simulator, both targets at once\n\nNLopt BOBYQA over log multipliers of the "
+        "stiffness pair (k_n, k_t), the strength pair (sigma_max, tau_max) and k_t alone, from "
+     << (after_designs ? "the surfaces' answer" : "the starting stalk file (--direct-only: no surface stages)")
+     << ", multipliers in [" << d.variables.front().lower << ", " << d.variables.front().upper
+     << "]; each evaluation averages " << d.seeds.size() << " packings; status " << r.status << ".\n\n| evaluation |";
+  for (const auto& v : d.variables) md << " " << v.name << " x |";
+  md << " sigma_c [MPa] | F_max [N] | objective |\n|---|";
+  for (std::size_t k = 0; k < d.variables.size(); ++k) md << "---|";
+  md << "---|---|---|\n";
+  for (std::size_t i = 0; i < r.history.size(); ++i) {
+    const auto& e = r.history[i];
+    std::string mult_md;
+    for (double m : e.multipliers) {
+      char c[48];
+      std::snprintf(c, sizeof c, " %.4f |", m);
+      mult_md += c;
+    }
+    char b[200];
+    std::snprintf(b, sizeof b, "| %zu%s |%s %.4g +- %.2g | %.4g +- %.2g | %.3g |\n", i + 1,
+                  i == r.best ? " (best)" : "", mult_md.c_str(), e.means[0] * 1e-6, e.sds[0] * 1e-6, e.means[1],
+                  e.sds[1], e.objective);
+    md << b;
+  }
+  md << "\nResult: " << bond_line(r.bond) << ". Multiplier uncertainty from the seed scatter of the means:";
+  for (const auto& p : r.spread) {
+    md << " " << p.name << " " << p.value << " +- ";
+    if (std::isfinite(p.sd)) md << p.sd << ";";
+    else md << "unknown (the scatter needs --direct-seeds >= 2);";
+  }
+  md << "\n\n";
+}
+
+void verification_markdown(std::ostream& md, const lab::SettingCalibration& s, const lab::CalibrationPlan& plan) {
+  const std::vector<std::uint64_t> seeds = plan.verification_seeds();
+  md << "### Verification\n\nThe simulator at the result, packing seeds " << seeds.front() << ".." << seeds.back()
+     << " (not used above): " << bond_line(s.bond) << "\n\n| test | mean | SD | 95 % CI of the mean | target | error | "
+     << "tolerance | passed | packings for a CI within the tolerance |\n|---|---|---|---|---|---|---|---|---|\n";
+  for (const std::optional<lab::VerificationResult>* vp : {&s.bending_verification, &s.shear_verification}) {
+    if (!*vp) continue;
+    const lab::VerificationResult& v = **vp;
+    const ResponseUnit u = response_unit(v.test);
+    char b[320];
+    std::snprintf(b, sizeof b, "| %s | %.4g %s | %.3g | +-%.1f %% | %.4g | %+.2f %% | %.0f %% | %s | %d |\n",
+                  lab::to_string(v.test), v.mean * u.scale, u.unit, v.sd * u.scale, 100 * v.ci95_relative,
+                  v.target * u.scale, 100 * v.relative_error, 100 * v.tolerance, v.passed ? "yes" : "**no**",
+                  v.packings_for_tolerance);
+    md << b;
+  }
+  if (s.strength_bound)
+    md << "\nStrength scaling: " << strength_scaling_text(*s.strength_bound, *s.bending_verification,
+                                                           *s.shear_verification) << ".\n";
+}
+
+void rate_check_markdown(std::ostream& md, const std::vector<lab::RateCheck>& checks) {
+  md << "\nLoading-rate check (seed " << lab::kRateCheckSeed << ", half the loading speed):";
+  for (const lab::RateCheck& c : checks) {
+    if (!c.ok) {
+      md << " " << lab::to_string(c.test) << ": failed (" << c.error << ");";
+      continue;
+    }
+    char b[200];
+    std::snprintf(b, sizeof b, " %s %+.2f %%;", lab::to_string(c.test), 100 * c.relative_change);
+    md << b;
+    if (c.linear_zero_speed) {
+      const double zero = *c.linear_zero_speed;
+      std::snprintf(b, sizeof b, " bending's linear zero-speed limit %.4g MPa (%+.2f %%);", zero * 1e-6,
+                    100 * (zero / c.full_speed - 1.0));
+      md << b;
+    }
+  }
+  md << "\n";
+}
+
+// The report's section of one setting.
+std::string setting_markdown(const lab::SettingCalibration& s, const lab::CalibrationPlan& plan,
+                             const std::string& tag, const std::vector<std::string>& plot_notes) {
+  std::ostringstream md;
+  md << "## Bond torque feedback " << (s.torque_feedback ? "on" : "off") << "\n\nStart: " << bond_line(s.start)
+     << "\n\n";
+  for (const std::optional<lab::DesignStageResult>* d : {&s.bending_design, &s.shear_design})
+    if (*d) design_markdown(md, **d, tag);
+  if (plan.verify_only) {
+    md << "### Designs and direct search\n\nSkipped (--verify-only): the verification below is of the starting "
+          "stalk file's bond set as it is.\n\n";
+  } else if (plan.bending && plan.shear && plan.max_evaluations == 0) {
+    md << "### Direct search\n\nSkipped (--max-evaluations 0): the verification below is of the response surfaces' "
+          "answer.\n\n";
+  }
+  if (s.direct) direct_markdown(md, *s.direct, plan.designs());
+  verification_markdown(md, s, plan);
+  if (plan.check_rate) rate_check_markdown(md, s.rate_checks);
+  for (const std::string& n : plot_notes) md << "\nPlot not drawn: " << n << "\n";
+  return md.str();
+}
+
+// The workflow's plan from the command's options.
+lab::CalibrationPlan plan_of(const CalibrateOptions& opt) {
+  return {.bending = opt.what != "shear", .shear = opt.what != "bending", .direct_only = opt.direct_only,
+          .verify_only = opt.verify_only,
+          .bending_levels = opt.levels_bending.empty() ? lab::builtin_bending_levels()
+                                                       : lab::levels_from_file(opt.levels_bending),
+          .shear_levels = opt.levels_shear.empty() ? lab::builtin_shear_levels()
+                                                   : lab::levels_from_file(opt.levels_shear),
+          .bending_centre = opt.bending_centre, .shear_centre = opt.shear_centre, .direct_seeds = opt.direct_seeds,
+          .max_evaluations = opt.max_evaluations, .verify_seeds = opt.verify_seeds, .check_rate = opt.check_rate,
+          .bending_zero_speed = opt.protocol.bending_zero_speed};
+}
+
+struct SettingReport {
+  lab::SettingCalibration result;
+  std::string markdown;
+};
+
+// One torque-feedback setting: the workflow with process runs in OUT/runs, its progress, files and report section.
+SettingReport calibrate_and_report(const CalibrateOptions& opt, bool feedback, const lab::StalkParameters& start,
+                                   const fs::path& out, const RunProtocolSettings& ps) {
   const std::string tag = feedback ? "feedback_on" : "feedback_off";
   const fs::path dir = out / tag;
   ensure_directory(dir);
   const dem::StalkSpec stalk = start.for_feedback(feedback);
   const lab::Executor run = make_process_executor(out / "runs", stalk, ps, opt.jobs);
-  std::ostringstream md;
-  md << "## Bond torque feedback " << (feedback ? "on" : "off") << "\n\nStart: " << bond_line(stalk.bond) << "\n\n";
-  std::vector<std::string> plot_notes;
-  dem::BondParams bond = stalk.bond;
-  const bool do_bend = opt.what != "shear", do_shear = opt.what != "bending";
-  const bool designs = !opt.direct_only && !opt.verify_only;
-  const bool search = do_bend && do_shear && opt.max_evaluations > 0 && !opt.verify_only;
-
-  std::vector<lab::Factor> bf = builtin_bending_levels(), sf = builtin_shear_levels();
-  std::vector<BondField> bfields = {BondField::kNormalStiffness, BondField::kShearStiffness, BondField::kRadius};
-  std::vector<BondField> sfields = {BondField::kTensileStrength, BondField::kShearStrength};
-  if (!opt.levels_bending.empty()) levels_from_file(opt.levels_bending, bf, bfields);
-  if (!opt.levels_shear.empty()) levels_from_file(opt.levels_shear, sf, sfields);
-
-  // One response-surface stage: run, fit, print, write its table and plots, and describe it in the report.
-  auto run_stage = [&](lab::DesignStageSpec spec, const char* title, const std::string& held, double scale,
-                       const char* unit) {
-    const int centre = static_cast<int>((spec.coded.rowwise().squaredNorm().array() == 0.0).count());
-    std::printf("\n[%s] %s: %d runs (%d centre runs, every run its own packing), target %.4g %s\n", tag.c_str(),
-                title, static_cast<int>(spec.coded.rows()), centre, spec.target * scale, unit);
-    std::fflush(stdout);
-    const lab::DesignStageResult r = lab::run_design_stage(spec, run);
-    lab::print_response_surface(std::cout, r.surface);
-    write_file_atomic(dir / (spec.name + "_design.csv"), design_csv(r));
-    plot_stage(dir, r, plot_notes);
-    R.json[spec.name + "_design"] = r.to_json();
-    std::printf("[%s] %s optimum (coded %s): %s, predicted %.4g %s; %s\n", tag.c_str(), spec.name.c_str(),
-                nlohmann::json(r.optimum.x).dump().c_str(), bond_line(r.bond).c_str(), r.optimum.value * scale, unit,
-                r.optimum.note.c_str());
-    md << "### " << title << "\n\n" << r.spec.coded.rows() << " runs, " << centre << " of them at the centre, every "
-       << "run its own packing seed (" << spec.name << "_design.csv). " << held << "\n\nFitted (coded units): `"
-       << r.surface.equation(4) << "`\n\n" << anova_markdown(r.surface) << "\nSeed scatter at the centre (SD): "
-       << r.seed_sd * scale << " " << unit << ".\n\nOptimum (coded " << nlohmann::json(r.optimum.x).dump()
-       << "): " << bond_line(r.bond) << "; predicted " << r.optimum.value * scale << " " << unit << ". "
-       << r.optimum.note << "\n\nUncertainty the seed scatter implies (each factor alone):";
-    for (const auto& p : r.spread) md << " " << p.name << " " << p.value << " +- " << p.sd << ";";
-    md << "\n\n![](" << tag << "/" << spec.name << "_observed_vs_fitted.png) ![](" << tag << "/" << spec.name
-       << "_surface.png)\n\n";
-    return r.bond;
-  };
-  if (do_bend && designs) {
-    dem::BondParams base = bond;
-    if (do_shear)  // strengths at the shear design's centre, where the shear stage will look
-      for (std::size_t j = 0; j < sf.size(); ++j) lab::set(base, sfields[j], sf[j].centre);
-    char held[160];
-    std::snprintf(held, sizeof held, "Strengths held at sigma_max %.4g Pa, tau_max %.4g Pa.", base.tensile_strength,
-                  base.shear_strength);
-    bond = run_stage(lab::make_design_stage("bending", CalibTest::kBending, bfields, bf, opt.bending_centre, 1000, base,
-                                            feedback, lab::kPaperBendingStrength),
-                     "Bending: Box–Behnken design over (k_n, k_t, R_B)", held, 1e-6, "MPa");
-  }
-  if (do_shear && designs) {
-    bond = run_stage(lab::make_design_stage("shear", CalibTest::kShear, sfields, sf, opt.shear_centre, 2000, bond,
-                                            feedback, lab::kPaperShearForce),
-                     "Shear: 3x3 design over (sigma_max, tau_max)", "Stiffness from the stage before.", 1.0, "N");
-  }
-  if (opt.verify_only) {
-    md << "### Designs and direct search\n\nSkipped (--verify-only): the verification below is of the starting "
-          "stalk file's bond set as it is.\n\n";
-  } else if (do_bend && do_shear && opt.max_evaluations == 0) {
-    md << "### Direct search\n\nSkipped (--max-evaluations 0): the verification below is of the response surfaces' "
-          "answer.\n\n";
-  }
-  if (search) {
-    lab::DirectStageSpec d;
-    d.start = bond;
-    // From the surfaces' answer the search stays near it; from a start file alone it may have to go further.
-    const double lo = designs ? 0.6 : 0.4, hi = designs ? 1.6 : 2.5;
-    // Three multipliers: the stiffness pair and the strength pair keep their ratios; the third moves k_t alone,
-    // i.e. the ratio k_t/k_n, which sets how much of a bond's load an inclined bond carries in shear
-    // (tau/sigma = (k_t/k_n) tan theta under affine strain). Both targets scale with tau_max alike, so only the
-    // ratio can move bending against shear.
-    d.variables = {{"stiffness (k_n, k_t)", {BondField::kNormalStiffness, BondField::kShearStiffness}, lo, hi},
-                   {"strength (sigma_max, tau_max)", {BondField::kTensileStrength, BondField::kShearStrength}, lo, hi},
-                   {"shear stiffness alone (k_t/k_n)", {BondField::kShearStiffness}, lo, hi}};
-    d.targets = {{CalibTest::kBending, lab::kPaperBendingStrength, 0.02}, {CalibTest::kShear, lab::kPaperShearForce, 0.03}};
-    for (int s = 0; s < opt.direct_seeds; ++s) d.seeds.push_back(3000 + static_cast<std::uint64_t>(s));
-    d.torque_feedback = feedback;
-    d.max_evaluations = opt.max_evaluations;
-    std::printf("\n[%s] direct search on the simulator (NLopt BOBYQA, both targets, %d packings per evaluation, at "
-                "most %d evaluations)\n", tag.c_str(), opt.direct_seeds, opt.max_evaluations);
-    std::fflush(stdout);
-    const lab::DirectStageResult r = lab::run_direct_stage(d, run);
-    R.json["direct"] = r.to_json();
-    bond = r.bond;
-    md << "### Direct search on the simulator, both targets at once\n\nNLopt BOBYQA over log multipliers of the "
-          "stiffness pair (k_n, k_t), the strength pair (sigma_max, tau_max) and k_t alone, from "
-       << (designs ? "the surfaces' answer" : "the starting stalk file (--direct-only: no surface stages)")
-       << ", multipliers in [" << lo << ", " << hi << "]; each evaluation averages " << opt.direct_seeds << " packings; status " << r.status << ".\n\n| evaluation |";
-    for (const auto& v : d.variables) md << " " << v.name << " x |";
-    md << " sigma_c [MPa] | F_max [N] | objective |\n|---|";
-    for (std::size_t k = 0; k < d.variables.size(); ++k) md << "---|";
-    md << "---|---|---|\n";
-    for (std::size_t i = 0; i < r.history.size(); ++i) {
-      const auto& e = r.history[i];
-      std::string mult_md, mult_text;
-      for (std::size_t k = 0; k < e.multipliers.size(); ++k) {
-        char m[48];
-        std::snprintf(m, sizeof m, " %.4f |", e.multipliers[k]);
-        mult_md += m;
-        std::snprintf(m, sizeof m, "%sx%.4f", k ? " " : "", e.multipliers[k]);
-        mult_text += m;
-      }
-      char b[200];
-      std::snprintf(b, sizeof b, "| %zu%s |%s %.4g +- %.2g | %.4g +- %.2g | %.3g |\n", i + 1, i == r.best ? " (best)" : "",
-                    mult_md.c_str(), e.means[0] * 1e-6, e.sds[0] * 1e-6, e.means[1], e.sds[1], e.objective);
-      md << b;
-      std::printf("  evaluation %zu: multipliers %s -> sigma_c %.4g MPa, F_max %.4g N (objective %.3g)\n", i + 1,
-                  mult_text.c_str(), e.means[0] * 1e-6, e.means[1], e.objective);
-    }
-    md << "\nResult: " << bond_line(r.bond) << ". Multiplier uncertainty from the seed scatter of the means:";
-    for (const auto& p : r.spread) {
-      md << " " << p.name << " " << p.value << " +- ";
-      if (std::isfinite(p.sd)) md << p.sd << ";";
-      else md << "unknown (the scatter needs --direct-seeds >= 2);";
-    }
-    md << "\n\n";
-  }
-
-  // Verification with packings not used above.
-  std::vector<std::uint64_t> vseeds;
-  for (int s = 0; s < opt.verify_seeds; ++s) vseeds.push_back(1 + static_cast<std::uint64_t>(s));
-  md << "### Verification\n\nThe simulator at the result, packing seeds 1.." << opt.verify_seeds
-     << " (not used above): " << bond_line(bond) << "\n\n| test | mean | SD | 95 % CI of the mean | target | error | "
-     << "tolerance | passed | packings for a CI within the tolerance |\n|---|---|---|---|---|---|---|---|---|\n";
-  R.passed = true;
-  lab::VerificationResult verified[2];
-  for (CalibTest t : {CalibTest::kBending, CalibTest::kShear}) {
-    if ((t == CalibTest::kBending && !do_bend) || (t == CalibTest::kShear && !do_shear)) continue;
-    const double target = t == CalibTest::kBending ? lab::kPaperBendingStrength : lab::kPaperShearForce;
-    const double tol = t == CalibTest::kBending ? lab::kBendingTolerance : lab::kShearTolerance;
-    std::printf("\n[%s] verification, %s, %d packings\n", tag.c_str(), lab::to_string(t), opt.verify_seeds);
-    std::fflush(stdout);
-    const lab::VerificationResult v = lab::verify(t, bond, feedback, vseeds, target, tol, run);
-    R.json[std::string("verification_") + lab::to_string(t)] = v.to_json();
-    const double sc = t == CalibTest::kBending ? 1e-6 : 1.0;
-    const char* u = t == CalibTest::kBending ? "MPa" : "N";
-    std::printf("[%s] %s: mean %.4g %s (SD %.3g over %d packings; 95 %% CI of the mean +-%.1f %%), target %.4g %s: "
-                "error %+.2f %% (tolerance %.0f %%) %s; a +-%.0f %% CI at this scatter needs %d packings\n",
-                tag.c_str(), lab::to_string(t), v.mean * sc, u, v.sd * sc, opt.verify_seeds, 100 * v.ci95_relative,
-                target * sc, u, 100 * v.relative_error, 100 * tol, v.passed ? "PASSED" : "FAILED", 100 * tol,
-                v.packings_for_tolerance);
-    char b[320];
-    std::snprintf(b, sizeof b, "| %s | %.4g %s | %.3g | +-%.1f %% | %.4g | %+.2f %% | %.0f %% | %s | %d |\n", lab::to_string(t),
-                  v.mean * sc, u, v.sd * sc, 100 * v.ci95_relative, target * sc, 100 * v.relative_error, 100 * tol,
-                  v.passed ? "yes" : "**no**", v.packings_for_tolerance);
-    md << b;
-    R.passed = R.passed && v.passed;
-    (t == CalibTest::kBending ? R.verified_bending : R.verified_shear) = v.passed;
-    verified[t == CalibTest::kBending ? 0 : 1] = v;
-  }
-  // Whether a common strength factor could close both errors: the ratio of the two means decides it.
-  const lab::VerificationResult& vb = verified[0];
-  const lab::VerificationResult& vs = verified[1];
-  const std::optional<lab::StrengthScalingBound> bound =
-      do_bend && do_shear ? lab::paper_strength_scaling_bound(vb.mean, vs.mean) : std::nullopt;
-  if (bound) {
-    const lab::StrengthScalingBound& sb = *bound;
-    R.json["strength_scaling_bound"] = sb.to_json();
-    char b[900];
-    std::snprintf(b, sizeof b,
-                  "bending / shear of the means: %.4g MPa/N (the targets: %.4g MPa/N). Scaling sigma_max and "
-                  "tau_max together moves both tests alike, so at best (x%.3f) it leaves %+.1f %% / %+.1f %%; "
-                  "both tolerances are in reach only for a ratio in [%.4g, %.4g] MPa/N: %s",
-                  sb.ratio * 1e-6, sb.target_ratio * 1e-6, sb.best_scale, 100 * (sb.best_scale * vb.mean / vb.target - 1),
-                  100 * (sb.best_scale * vs.mean / vs.target - 1), sb.ratio_low * 1e-6, sb.ratio_high * 1e-6,
-                  sb.reachable ? "in reach" : "out of reach by the strengths alone (the ratio itself has to move; "
-                                              "see docs/calibration/bond_ratio_study.md)");
-    std::printf("[%s] %s\n", tag.c_str(), b);
-    md << "\nStrength scaling: " << b << ".\n";
-  }
-  if (opt.check_rate) {
-    md << "\nLoading-rate check (seed 1, half the loading speed):";
-    RunProtocolSettings half = ps;
-    half.probe_speed *= 0.5;
-    half.blade_speed *= 0.5;
-    const lab::Executor slow = make_process_executor(out / "runs", stalk, half, opt.jobs);
-    std::vector<lab::RunRequest> req;
-    if (do_bend) req.push_back({CalibTest::kBending, bond, 1, feedback});
-    if (do_shear) req.push_back({CalibTest::kShear, bond, 1, feedback});
-    std::printf("\n[%s] rate check: seed 1 at half the loading speed\n", tag.c_str());
-    const std::vector<lab::RunRequest> fast_req = req;
-    const auto fast = run(fast_req);
-    const auto res = slow(req);
-    for (std::size_t i = 0; i < req.size(); ++i) {
-      if (!res[i].ok || !fast[i].ok) {
-        md << " " << lab::to_string(req[i].test) << ": failed (" << res[i].error << ");";
-        continue;
-      }
-      const double ch = res[i].value / fast[i].value - 1.0;
-      nlohmann::json& rc = R.json[std::string("rate_check_") + lab::to_string(req[i].test)];
-      rc = {{"full_speed", fast[i].value}, {"half_speed", res[i].value}, {"relative_change", ch}};
-      std::printf("[%s] %s: %+.2f %% at half speed\n", tag.c_str(), lab::to_string(req[i].test), 100 * ch);
-      char b[200];
-      std::snprintf(b, sizeof b, " %s %+.2f %%;", lab::to_string(req[i].test), 100 * ch);
-      md << b;
-      if (req[i].test == CalibTest::kBending && !ps.bending_zero_speed) {  // (with it, both are limits already)
-        const double zero = lab::linear_zero_speed_limit(fast[i].value, res[i].value);
-        rc["linear_zero_speed"] = zero;
-        std::printf("[%s] bending, linear in the speed: %.4g MPa at zero speed (%+.2f %% from seed 1 at full "
-                    "speed)\n", tag.c_str(), zero * 1e-6, 100 * (zero / fast[i].value - 1.0));
-        std::snprintf(b, sizeof b, " bending's linear zero-speed limit %.4g MPa (%+.2f %%);", zero * 1e-6,
-                      100 * (zero / fast[i].value - 1.0));
-        md << b;
-      }
-    }
-    md << "\n";
-  }
-  for (const std::string& n : plot_notes) md << "\nPlot not drawn: " << n << "\n";
-  R.bond = bond;
-  R.markdown = md.str();
-  R.json["bond"] = {{"kn_N_per_m3", bond.normal_stiffness}, {"kt_N_per_m3", bond.shear_stiffness},
-                    {"sigma_max_Pa", bond.tensile_strength}, {"tau_max_Pa", bond.shear_strength}, {"R_B_m", bond.radius}};
-  R.json["passed"] = R.passed;
-  return R;
+  RunProtocolSettings half = ps;
+  half.probe_speed *= 0.5;
+  half.blade_speed *= 0.5;
+  const lab::Executor slow = make_process_executor(out / "runs", stalk, half, opt.jobs);
+  const lab::CalibrationPlan plan = plan_of(opt);
+  SettingProgress progress(tag, dir);
+  SettingReport r;
+  r.result = lab::calibrate_setting(plan, stalk.bond, feedback, run, slow, &progress);
+  r.markdown = setting_markdown(r.result, plan, tag, progress.plot_notes());
+  return r;
 }
 
 }  // namespace
@@ -543,25 +544,23 @@ int run_calibrate_command(const CalibrateOptions& opt) {
   bool passed = true;
   std::string verification_text;
   for (bool fb : opt.feedback) {
-    const SettingResult r = calibrate_setting(opt, fb, start, out, ps);
-    all[fb ? "feedback_on" : "feedback_off"] = r.json;
-    for (const char* t : {"bending", "shear"}) {
-      const std::string key = std::string("verification_") + t;
-      if (!r.json.contains(key)) continue;
-      const nlohmann::json& v = r.json[key];
+    const SettingReport r = calibrate_and_report(opt, fb, start, out, ps);
+    all[fb ? "feedback_on" : "feedback_off"] = r.result.to_json();
+    for (const auto* vp : {&r.result.bending_verification, &r.result.shear_verification}) {
+      if (!*vp) continue;
+      const lab::VerificationResult& v = **vp;
       char b[200];
       std::snprintf(b, sizeof b, "%sfeedback %s %s %+.1f %% (SD %.1f %% over %zu packings)",
-                    verification_text.empty() ? "" : "; ", fb ? "on" : "off", t,
-                    100 * v["relative_error"].get<double>(), 100 * v["sd"].get<double>() / v["target"].get<double>(),
-                    v["values"].size());
+                    verification_text.empty() ? "" : "; ", fb ? "on" : "off", lab::to_string(v.test),
+                    100 * v.relative_error, 100 * v.sd / v.target, v.values.size());
       verification_text += b;
     }
     md << r.markdown << "\n";
-    passed = passed && r.passed;
+    passed = passed && r.result.passed;
     if (fb) {
-      result.spec.bond = r.bond;
+      result.spec.bond = r.result.bond;
     } else {
-      result.bond_feedback_off = r.bond;
+      result.bond_feedback_off = r.result.bond;
     }
   }
   const double wall = now_s() - t0;
