@@ -70,7 +70,8 @@ struct SyntheticStalk {
 
 // Records each callback with the number of runs logged when it came, so that a stage's runs are a slice of the log.
 struct Recorder final : CalibrationObserver {
-  const std::vector<LoggedRun>* log = nullptr;
+  explicit Recorder(const std::vector<LoggedRun>& runs) : log(&runs) {}
+  const std::vector<LoggedRun>* log;
   std::vector<std::pair<std::string, std::size_t>> events;
 
   void note(std::string what) { events.emplace_back(std::move(what), log->size()); }
@@ -134,8 +135,7 @@ void expect_consecutive_seeds(const std::vector<LoggedRun>& runs, CalibTest test
 
 TEST(CalibrationWorkflow, TheFullPlanRunsEveryStageInOrderOnItsOwnPackings) {
   SyntheticStalk stalk;
-  Recorder rec;
-  rec.log = &stalk.log;
+  Recorder rec(stalk.log);
   CalibrationPlan plan;
   plan.direct_seeds = 2;
   plan.max_evaluations = 8;
@@ -265,8 +265,7 @@ TEST(CalibrationWorkflow, VerificationPassesOnlyWithinTheCalibrationsTolerances)
 
 TEST(CalibrationWorkflow, DirectOnlySearchesWiderBoundsFromTheStart) {
   SyntheticStalk stalk;
-  Recorder rec;
-  rec.log = &stalk.log;
+  Recorder rec(stalk.log);
   CalibrationPlan plan;
   plan.direct_only = true;
   plan.check_rate = false;
@@ -290,8 +289,7 @@ TEST(CalibrationWorkflow, DirectOnlySearchesWiderBoundsFromTheStart) {
 
 TEST(CalibrationWorkflow, ShearAloneRunsItsDesignFromTheStartAndNoSearch) {
   SyntheticStalk stalk;
-  Recorder rec;
-  rec.log = &stalk.log;
+  Recorder rec(stalk.log);
   CalibrationPlan plan;
   plan.bending = false;
   plan.bending_zero_speed = true;  // no limit of its own either way: shear has none
