@@ -1,5 +1,6 @@
-// `stalklab calibrate bending|shear|all` and `stalklab validate`: the calibration method of lab/calibration.h
-// with every simulation a separate `stalklab bend` or `stalklab shear` process (one thread each, -j at a time).
+// `stalklab calibrate bending|shear|all` and `stalklab validate`: the calibration workflow of
+// lab/calibration_workflow.h with every simulation a separate `stalklab bend` or `stalklab shear` process (one thread
+// each, -j at a time); this file prints its progress and writes its report, tables, plots and files.
 // Each run lives in OUT/runs/<test>_<key>/ (key = hash of its arguments) with its summary.json, curve and log,
 // so an interrupted calibration started again reuses every finished run.
 #include "apps/calibrate.h"
