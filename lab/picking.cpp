@@ -22,6 +22,14 @@ dem::InteractionProperties contact_of(const effectors::ToolMaterial& m, const de
   return m.stalk_contact ? *m.stalk_contact : stalk.stalk_tool;
 }
 
+// The fruit's weight is ramped onto its particles over the first two thirds of settle_time and held at full load
+// for the last third, so that the local damping takes out what the ramp set ringing before the fruit body is
+// placed on the stretched stalk.
+constexpr double kSettleRampFraction = 2.0 / 3.0;
+
+// The share of the fruit's weight that the settling load carries at time t [s]: 0 to 1 over the ramp, then 1.
+double settle_ramp(double t, double settle_time) { return std::min(1.0, t / (kSettleRampFraction * settle_time)); }
+
 // True when the tool turns at some time of its motion (scissors, rotary blades): its torque is reported.
 bool turns(const effectors::Kinematics& k, double t_end) {
   const double end = std::isfinite(k.end_time()) ? k.end_time() : t_end;
@@ -195,7 +203,7 @@ PickingResult run_picking(const PickingSpec& spec, const PickingObserver& observ
     sim.add_coupling(fruit);
   };
   auto settle_load = [&](double t) {  // the fruit's weight on its particles while it settles
-    const double ramp = std::min(1.0, t / (2.0 / 3.0 * spec.settle_time));
+    const double ramp = settle_ramp(t, spec.settle_time);
     const dem::Vec3 f{-ramp * res.fruit_weight / static_cast<double>(attached.size()), 0.0, 0.0};
     for (int i : attached) s.external_force[i] = f;
   };
@@ -235,7 +243,7 @@ PickingResult run_picking(const PickingSpec& spec, const PickingObserver& observ
     for (int i : vine) vf += s.force[i];
     p.vine_force = norm(vf);
     if (spec.with_fruit && !fruit) {
-      p.fruit_force = res.fruit_weight * std::min(1.0, t / (2.0 / 3.0 * spec.settle_time));  // the settling load
+      p.fruit_force = res.fruit_weight * settle_ramp(t, spec.settle_time);  // the settling load
     } else if (fruit) {
       p.fruit_force = fruit->stalk_force().norm();
       p.fruit_drop = fruit_x0.x() - fruit->position().x();
