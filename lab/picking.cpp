@@ -22,14 +22,6 @@ dem::InteractionProperties contact_of(const effectors::ToolMaterial& m, const de
   return m.stalk_contact ? *m.stalk_contact : stalk.stalk_tool;
 }
 
-// The fruit's weight is ramped onto its particles over the first two thirds of settle_time and held at full load
-// for the last third, so that the local damping takes out what the ramp set ringing before the fruit body is
-// placed on the stretched stalk.
-constexpr double kSettleRampFraction = 2.0 / 3.0;
-
-// The share of the fruit's weight that the settling load carries at time t [s]: 0 to 1 over the ramp, then 1.
-double settle_ramp(double t, double settle_time) { return std::min(1.0, t / (kSettleRampFraction * settle_time)); }
-
 // True when the tool turns at some time of its motion (scissors, rotary blades): its torque is reported.
 bool turns(const effectors::Kinematics& k, double t_end) {
   const double end = std::isfinite(k.end_time()) ? k.end_time() : t_end;
@@ -103,279 +95,388 @@ PickingLayout picking_layout(const dem::StalkSpec& stalk) {
   return l;
 }
 
-PickingResult run_picking(const PickingSpec& spec, const PickingObserver& observer) {
-  spec.validate();
-  const auto t0 = std::chrono::steady_clock::now();
+namespace {
+
+// The fruit's weight is ramped onto its particles over the first two thirds of settle_time and held at full load
+// for the last third, so that the local damping takes out what the ramp set ringing before the fruit body is
+// placed on the stretched stalk.
+constexpr double kSettleRampFraction = 2.0 / 3.0;
+
+// The share of the fruit's weight that the settling load carries at time t [s]: 0 to 1 over the ramp, then 1.
+double settle_ramp(double t, double settle_time) { return std::min(1.0, t / (kSettleRampFraction * settle_time)); }
+
+// The spec's stalk with one contact material per tool and then one for the gripper (contact stiffness, friction):
+// tool k gets extra_tool_materials[k], the gripper the last one.
+dem::StalkModel build_picking_stalk(const PickingSpec& spec) {
   dem::StalkSpec st = spec.stalk;
-  // Every tool and the gripper get their own material (contact stiffness, friction) in the model.
   for (const auto& t : spec.tools) st.extra_tools.push_back({t.material.material, contact_of(t.material, spec.stalk)});
   if (spec.gripper) st.extra_tools.push_back({spec.gripper->material.material, contact_of(spec.gripper->material, spec.stalk)});
-  const dem::StalkModel stalk = dem::build_stalk(st);
+  return dem::build_stalk(st);
+}
+
+dem::SimulationSettings picking_settings(const PickingSpec& spec) {
   dem::SimulationSettings set;
   set.dt = spec.dt;
   set.gravity = {-spec.gravity, 0.0, 0.0};
   set.local_damping = spec.local_damping;
   set.bond_torque_feedback = spec.bond_torque_feedback;
-  dem::Simulation sim(stalk.model, set);
-  const dem::Model& model = sim.model();
-  dem::State& s = sim.state();
-  const int n = model.n_particles();
+  return set;
+}
 
-  PickingResult res;
-  res.particles = stalk.stats.particles;
-  res.bonds = stalk.stats.bonds;
-  res.stalk = stalk.stats;
-  double x_lo = std::numeric_limits<double>::max(), x_hi = -x_lo;
-  for (int i = 0; i < n; ++i) {
-    x_lo = std::min(x_lo, s.position[i].x);
-    x_hi = std::max(x_hi, s.position[i].x);
-  }
-  // The vine end is held: those particles keep their (zero) velocity.
-  std::vector<int> vine;
-  for (int i = 0; i < n; ++i)
-    if (s.position[i].x > x_hi - spec.vine_hold_length) {
-      s.fixed[i] = 1;
-      vine.push_back(i);
+// One picking run: the stalk's simulation with the vine holder, the tools, the gripper and the fruit, and the
+// result it fills. Its steps, in order: the constructor sets the scene up, start() takes the first sample,
+// advance() runs the step loop, summarise() post-processes and hands the result over. Couplings refer to its
+// simulation, so the object stays where it was built.
+class PickingRun {
+ public:
+  // Setup. Reads the spec (validated): builds the stalk and its simulation, holds the vine end, adds the tools and
+  // the gripper, picks the particles the fruit is bonded to. Writes the result's counts, tools and set values.
+  PickingRun(const PickingSpec& spec, const PickingObserver& observer)
+      : spec_(spec),
+        observer_(observer),
+        t0_(std::chrono::steady_clock::now()),
+        stalk_(build_picking_stalk(spec)),
+        sim_(stalk_.model, picking_settings(spec)),
+        s_(sim_.state()),
+        n_(sim_.model().n_particles()) {
+    res_.particles = stalk_.stats.particles;
+    res_.bonds = stalk_.stats.bonds;
+    res_.stalk = stalk_.stats;
+    double x_lo = std::numeric_limits<double>::max(), x_hi = -x_lo;
+    for (int i = 0; i < n_; ++i) {
+      x_lo = std::min(x_lo, s_.position[i].x);
+      x_hi = std::max(x_hi, s_.position[i].x);
     }
-  res.vine_fixed = static_cast<int>(vine.size());
-
-  // Tools.
-  std::vector<effectors::Tool> tools;
-  std::vector<int> body;
-  for (std::size_t k = 0; k < spec.tools.size(); ++k) {
-    tools.push_back(effectors::build_tool(spec.tools[k]));
-    body.push_back(sim.add_mesh_body(effectors::to_mesh_body(tools.back(), stalk.extra_tool_materials[k], spec.max_time)));
-    PickingToolResult tr;
-    tr.name = spec.tools[k].name;
-    tr.moving = spec.tools[k].kinematics.motion().kind() != effectors::Motion::Kind::kFixed;
-    tr.rotary = turns(spec.tools[k].kinematics, spec.max_time);
-    if (tr.moving && res.lead_tool < 0) res.lead_tool = static_cast<int>(k);
-    res.tools.push_back(tr);
+    hold_vine(x_hi);
+    add_tools();
+    add_gripper();
+    if (spec_.with_fruit) find_fruit_particles(x_lo);
   }
-  auto travel_at = [&spec](double t) { return lead_travel(spec, t); };
+  PickingRun(const PickingRun&) = delete;
+  PickingRun& operator=(const PickingRun&) = delete;
 
-  // Gripper.
-  std::unique_ptr<effectors::Gripper> gripper;
-  if (spec.gripper) {
-    gripper = std::make_unique<effectors::Gripper>(*spec.gripper);
-    gripper->attach(sim, stalk.extra_tool_materials.back());
-    res.grip_force_set = spec.gripper->force_limit;
+  // Places the fruit at once when it does not settle, initialises the simulation, takes the sample at t = 0.
+  // Writes dt, threads and the step counts.
+  void start() {
+    if (spec_.with_fruit && spec_.settle_time <= 0.0) place_fruit();
+    sim_.initialize();
+    res_.dt = sim_.dt();
+    res_.threads = omp_get_max_threads();
+    steps_max_ = static_cast<std::int64_t>(std::ceil(spec_.max_time / sim_.dt()));
+    sample_every_ = std::max<std::int64_t>(1, steps_max_ / spec_.curve_points);
+    progress_every_ = std::max<std::int64_t>(1, steps_max_ / 100);
+    sample(s_.time);
   }
 
-  // Fruit: its surface touches the stalk end; bonded to the end particles with the bonds' normal stiffness. Until
-  // settle_time its weight is a ramped load on those particles; then the body is placed (place_fruit).
-  std::shared_ptr<effectors::FruitBody> fruit;
-  Eigen::Vector3d fruit_x0 = Eigen::Vector3d::Zero();
-  std::vector<int> attached;
-  if (spec.with_fruit) {
-    for (int i = 0; i < n; ++i)
-      if (s.position[i].x < x_lo + spec.fruit_attach_length) attached.push_back(i);
-    if (attached.empty()) throw std::invalid_argument("picking.fruit_attach_length: no particle near the fruit end");
-    res.attached = static_cast<int>(attached.size());
-    res.fruit_weight = spec.fruit.mass * spec.gravity;
+  // The step loop: before each step the settling load or, at settle_time, the fruit's placement; after it the
+  // sample when one is due, then the observer. Ends observe_after_severance after severance or at max_time and
+  // samples the last state. Writes the curve and the running figures (sample) and the step count.
+  void advance() {
+    std::int64_t step = 0;
+    for (; step < steps_max_; ++step) {
+      if (spec_.with_fruit && !fruit_) {
+        if (s_.time >= spec_.settle_time) place_fruit();
+        else settle_load(s_.time + sim_.dt());
+      }
+      sim_.step();
+      const double t = s_.time;
+      if ((step + 1) % sample_every_ == 0) sample(t);
+      const bool done = res_.severed && t >= res_.time_at_severance + spec_.observe_after_severance;
+      const bool last = done || step + 1 == steps_max_;
+      if (observer_.step) observe_step(t, last);
+      if (observer_.progress && (step + 1) % progress_every_ == 0) report_progress(step + 1, t);
+      if (done) {
+        ++step;
+        break;
+      }
+    }
+    if (res_.curve.back().time < s_.time) sample(s_.time);
+    res_.steps = step;
   }
-  auto fruit_centre_now = [&] {  // where the fruit's surface touches the stalk end as the particles are now
+
+  // Post-processing of the finished run: the tools' work, the grip's mean, held or dropped, the breaks and the
+  // crush zone, from the curve and the simulation. Hands the result over; the run is spent.
+  PickingResult summarise() {
+    res_.neighbor_rebuilds = sim_.neighbor_rebuilds();
+    res_.end_time = s_.time;
+    for (std::size_t k = 0; k < tools_.size(); ++k) {
+      res_.tools[k].work = sim_.mesh_work(body_[k]);
+      if (res_.tools[k].moving) res_.tool_work_total += res_.tools[k].work;
+      if (res_.tools[k].rotary) res_.peak_torque = std::max(res_.peak_torque, res_.tools[k].peak_torque);
+    }
+    if (!res_.severed) res_.energy = res_.tool_work_total;
+    if (grip_n_ > 0) res_.grip_force_mean = grip_sum_ / grip_n_;
+    if (res_.severed && fruit_) judge_fruit();
+    summarise_breaks();
+    res_.wall_s = wall_s();
+    return std::move(res_);
+  }
+
+ private:
+  // The vine end is held: the particles within vine_hold_length of x_hi [m] keep their (zero) velocity.
+  void hold_vine(double x_hi) {
+    for (int i = 0; i < n_; ++i)
+      if (s_.position[i].x > x_hi - spec_.vine_hold_length) {
+        s_.fixed[i] = 1;
+        vine_.push_back(i);
+      }
+    res_.vine_fixed = static_cast<int>(vine_.size());
+  }
+
+  // One mesh body per tool, with its result entry (moving, rotary); the first moving one leads.
+  void add_tools() {
+    for (std::size_t k = 0; k < spec_.tools.size(); ++k) {
+      tools_.push_back(effectors::build_tool(spec_.tools[k]));
+      body_.push_back(
+          sim_.add_mesh_body(effectors::to_mesh_body(tools_.back(), stalk_.extra_tool_materials[k], spec_.max_time)));
+      PickingToolResult tr;
+      tr.name = spec_.tools[k].name;
+      tr.moving = spec_.tools[k].kinematics.motion().kind() != effectors::Motion::Kind::kFixed;
+      tr.rotary = turns(spec_.tools[k].kinematics, spec_.max_time);
+      if (tr.moving && res_.lead_tool < 0) res_.lead_tool = static_cast<int>(k);
+      res_.tools.push_back(tr);
+    }
+  }
+
+  void add_gripper() {
+    if (!spec_.gripper) return;
+    gripper_ = std::make_unique<effectors::Gripper>(*spec_.gripper);
+    gripper_->attach(sim_, stalk_.extra_tool_materials.back());
+    res_.grip_force_set = spec_.gripper->force_limit;
+  }
+
+  // The particles within fruit_attach_length of the fruit end x_lo [m], which the fruit is bonded to; its weight.
+  void find_fruit_particles(double x_lo) {
+    for (int i = 0; i < n_; ++i)
+      if (s_.position[i].x < x_lo + spec_.fruit_attach_length) attached_.push_back(i);
+    if (attached_.empty()) throw std::invalid_argument("picking.fruit_attach_length: no particle near the fruit end");
+    res_.attached = static_cast<int>(attached_.size());
+    res_.fruit_weight = spec_.fruit.mass * spec_.gravity;
+  }
+
+  // [m] Where the fruit's centre sits with its surface touching the stalk end as the particles are now.
+  Eigen::Vector3d fruit_centre_now() const {
+    const dem::Model& model = sim_.model();
     double lo = std::numeric_limits<double>::max();
-    for (int i = 0; i < n; ++i) lo = std::min(lo, s.position[i].x - model.radius[i]);
-    return Eigen::Vector3d(lo - spec.fruit.semi_axes.x(), 0.0, 0.0);
-  };
-  auto place_fruit = [&] {
-    effectors::FruitSpec f = spec.fruit;
-    f.gravity = Eigen::Vector3d(-spec.gravity, 0.0, 0.0);
+    for (int i = 0; i < n_; ++i) lo = std::min(lo, s_.position[i].x - model.radius[i]);
+    return Eigen::Vector3d(lo - spec_.fruit.semi_axes.x(), 0.0, 0.0);
+  }
+
+  // The fruit body in place of the settling load (cleared): at rest on anchors at the attached particles as they
+  // are now, bonded with the bonds' normal stiffness unless the spec gives one; with the gripper's pads as
+  // kinematic meshes when they grip the fruit. Writes fruit_ and fruit_x0_.
+  void place_fruit() {
+    effectors::FruitSpec f = spec_.fruit;
+    f.gravity = Eigen::Vector3d(-spec_.gravity, 0.0, 0.0);
     f.world_from_fruit = geometry::RigidTransform::from_translation(fruit_centre_now());
     if (!(f.attach_stiffness > 0.0))
-      f.attach_stiffness = spec.stalk.bond.normal_stiffness * 3.14159265358979323846 * spec.stalk.bond.radius *
-                           spec.stalk.bond.radius;
-    fruit = std::make_shared<effectors::FruitBody>(f);
-    for (int i : attached) s.external_force[i] = dem::Vec3{};
-    fruit->attach_particles(attached, s);
-    fruit_x0 = fruit->position();
-    if (gripper && spec.gripper_grips_fruit) {
+      f.attach_stiffness = spec_.stalk.bond.normal_stiffness * 3.14159265358979323846 * spec_.stalk.bond.radius *
+                           spec_.stalk.bond.radius;
+    fruit_ = std::make_shared<effectors::FruitBody>(f);
+    for (int i : attached_) s_.external_force[i] = dem::Vec3{};
+    fruit_->attach_particles(attached_, s_);
+    fruit_x0_ = fruit_->position();
+    if (gripper_ && spec_.gripper_grips_fruit) {
       std::vector<int> pad_index;
       for (int finger = 0; finger < 2; ++finger) {
-        const int b = gripper->body(finger);
-        pad_index.push_back(fruit->add_kinematic_mesh(gripper->pad_mesh(),
-                                                      [&sim, b](double) { return sim.mesh_motion(b); }));
+        const int b = gripper_->body(finger);
+        pad_index.push_back(fruit_->add_kinematic_mesh(gripper_->pad_mesh(),
+                                                       [&sim = sim_, b](double) { return sim.mesh_motion(b); }));
       }
-      effectors::FruitBody* fp = fruit.get();
-      gripper->set_extra_reaction([fp, pad_index](int finger) { return fp->contact_force(pad_index[finger]); });
+      effectors::FruitBody* fp = fruit_.get();
+      gripper_->set_extra_reaction([fp, pad_index](int finger) { return fp->contact_force(pad_index[finger]); });
     }
-    sim.add_coupling(fruit);
-  };
-  auto settle_load = [&](double t) {  // the fruit's weight on its particles while it settles
-    const double ramp = settle_ramp(t, spec.settle_time);
-    const dem::Vec3 f{-ramp * res.fruit_weight / static_cast<double>(attached.size()), 0.0, 0.0};
-    for (int i : attached) s.external_force[i] = f;
-  };
-  if (spec.with_fruit && spec.settle_time <= 0.0) place_fruit();
-  sim.initialize();
-  res.dt = sim.dt();
-  res.threads = omp_get_max_threads();
+    sim_.add_coupling(fruit_);
+  }
 
-  const auto steps_max = static_cast<std::int64_t>(std::ceil(spec.max_time / sim.dt()));
-  const std::int64_t sample_every = std::max<std::int64_t>(1, steps_max / spec.curve_points);
-  const std::int64_t progress_every = std::max<std::int64_t>(1, steps_max / 100);
-  std::vector<int> gripped;
-  double gripped_x0 = 0.0, grip_sum = 0.0, drop_at_severance = 0.0;
-  int grip_n = 0;
-  auto mean_x = [&](const std::vector<int>& idx) {
-    double m = 0.0;
-    for (int i : idx) m += s.position[i].x;
-    return idx.empty() ? 0.0 : m / static_cast<double>(idx.size());
-  };
-  auto sample = [&](double t) {
+  // The settling load at time t [s]: the ramp's share of the fruit's weight, spread over the attached particles.
+  void settle_load(double t) {
+    const double ramp = settle_ramp(t, spec_.settle_time);
+    const dem::Vec3 f{-ramp * res_.fruit_weight / static_cast<double>(attached_.size()), 0.0, 0.0};
+    for (int i : attached_) s_.external_force[i] = f;
+  }
+
+  // One sample of the state at time t [s], appended to the curve. Updates the tools' peaks, the grip's hold, slip
+  // and running mean, severance (time, travel, energy, the fruit's drop then) and the cut's peaks.
+  void sample(double t) {
     PickingSample p;
     p.time = t;
-    p.travel = travel_at(t);
-    for (std::size_t k = 0; k < tools.size(); ++k) {
-      PickingToolResult& tr = res.tools[k];
-      const double f = norm(sim.mesh_force(body[k]));
+    p.travel = lead_travel(spec_, t);
+    sample_tools(t, p);
+    dem::Vec3 vf;
+    for (int i : vine_) vf += s_.force[i];
+    p.vine_force = norm(vf);
+    if (spec_.with_fruit && !fruit_) {
+      p.fruit_force = res_.fruit_weight * settle_ramp(t, spec_.settle_time);  // the settling load
+    } else if (fruit_) {
+      p.fruit_force = fruit_->stalk_force().norm();
+      p.fruit_drop = fruit_x0_.x() - fruit_->position().x();
+      p.fruit_support = fruit_->stalk_force().x();
+      for (int k = 0; k < fruit_->n_kinematic_meshes(); ++k) p.fruit_support += fruit_->kinematic_body_force_on(k).x();
+    }
+    if (gripper_) sample_grip(p);
+    p.broken = static_cast<int>(sim_.breaks().size());
+    const bool cutting = !res_.severed;  // this sample is part of the cut (up to and including severance)
+    const Severance sev = detect_severance(sim_, spec_.severance);
+    p.pieces = sev.pieces;
+    if (sev.severed() && !res_.severed) {
+      res_.severed = true;
+      res_.time_at_severance = t;
+      res_.travel_at_severance = p.travel;
+      drop_at_severance_ = p.fruit_drop;
+      res_.energy = p.work;
+    }
+    if (cutting && p.cut_force > res_.peak_force) {
+      res_.peak_force = p.cut_force;
+      res_.travel_at_peak = p.travel;
+    }
+    if (!cutting) res_.peak_force_after_severance = std::max(res_.peak_force_after_severance, p.cut_force);
+    res_.peak_fruit_force = std::max(res_.peak_fruit_force, p.fruit_force);
+    res_.peak_vine_force = std::max(res_.peak_vine_force, p.vine_force);
+    res_.curve.push_back(p);
+  }
+
+  // The sample's cut force, torque and work over the tools at time t [s]; each tool's peaks.
+  void sample_tools(double t, PickingSample& p) {
+    for (std::size_t k = 0; k < tools_.size(); ++k) {
+      PickingToolResult& tr = res_.tools[k];
+      const double f = norm(sim_.mesh_force(body_[k]));
       tr.peak_force = std::max(tr.peak_force, f);
       if (tr.moving) p.cut_force = std::max(p.cut_force, f);
       if (tr.rotary) {
-        const double tq = norm(sim.mesh_torque(body[k], to_vec3(effectors::reference_point_world(tools[k], t))));
+        const double tq = norm(sim_.mesh_torque(body_[k], to_vec3(effectors::reference_point_world(tools_[k], t))));
         tr.peak_torque = std::max(tr.peak_torque, tq);
         p.torque = std::max(p.torque, tq);
       }
-      if (tr.moving) p.work += sim.mesh_work(body[k]);
+      if (tr.moving) p.work += sim_.mesh_work(body_[k]);
     }
-    dem::Vec3 vf;
-    for (int i : vine) vf += s.force[i];
-    p.vine_force = norm(vf);
-    if (spec.with_fruit && !fruit) {
-      p.fruit_force = res.fruit_weight * settle_ramp(t, spec.settle_time);  // the settling load
-    } else if (fruit) {
-      p.fruit_force = fruit->stalk_force().norm();
-      p.fruit_drop = fruit_x0.x() - fruit->position().x();
-      p.fruit_support = fruit->stalk_force().x();
-      for (int k = 0; k < fruit->n_kinematic_meshes(); ++k) p.fruit_support += fruit->kinematic_body_force_on(k).x();
-    }
-    if (gripper) {
-      p.grip_force = gripper->grip_force();
-      if (gripper->holding()) {
-        if (gripped.empty()) {
-          const double half = 0.5 * spec.gripper->pad_size.x();
-          for (int i = 0; i < n; ++i)
-            if (std::abs(s.position[i].x - spec.gripper->centre.x()) < half) gripped.push_back(i);
-          gripped_x0 = mean_x(gripped);
-          res.grip_hold_time = gripper->hold_start_time();
-        }
-        p.slip = mean_x(gripped) - gripped_x0;
-        res.slip_max = std::max(res.slip_max, std::abs(p.slip));
-        grip_sum += p.grip_force;
-        ++grip_n;
-      }
-    }
-    p.broken = static_cast<int>(sim.breaks().size());
-    const bool cutting = !res.severed;  // this sample is part of the cut (up to and including severance)
-    const Severance sev = detect_severance(sim, spec.severance);
-    p.pieces = sev.pieces;
-    if (sev.severed() && !res.severed) {
-      res.severed = true;
-      res.time_at_severance = t;
-      res.travel_at_severance = p.travel;
-      drop_at_severance = p.fruit_drop;
-      res.energy = p.work;
-    }
-    if (cutting && p.cut_force > res.peak_force) {
-      res.peak_force = p.cut_force;
-      res.travel_at_peak = p.travel;
-    }
-    if (!cutting) res.peak_force_after_severance = std::max(res.peak_force_after_severance, p.cut_force);
-    res.peak_fruit_force = std::max(res.peak_fruit_force, p.fruit_force);
-    res.peak_vine_force = std::max(res.peak_vine_force, p.vine_force);
-    res.curve.push_back(p);
-  };
+  }
 
-  sample(s.time);
-  std::int64_t step = 0;
-  for (; step < steps_max; ++step) {
-    if (spec.with_fruit && !fruit) {
-      if (s.time >= spec.settle_time) place_fruit();
-      else settle_load(s.time + sim.dt());
+  // The sample's grip force and, once the grip holds, its slip: the gripped section (the particles between the
+  // pads when it first holds) against its position then. The hold's start, the largest slip, the running mean.
+  void sample_grip(PickingSample& p) {
+    p.grip_force = gripper_->grip_force();
+    if (!gripper_->holding()) return;
+    if (gripped_.empty()) {
+      const double half = 0.5 * spec_.gripper->pad_size.x();
+      for (int i = 0; i < n_; ++i)
+        if (std::abs(s_.position[i].x - spec_.gripper->centre.x()) < half) gripped_.push_back(i);
+      gripped_x0_ = mean_x(gripped_);
+      res_.grip_hold_time = gripper_->hold_start_time();
     }
-    sim.step();
-    const double t = s.time;
-    const bool at_sample = (step + 1) % sample_every == 0;
-    if (at_sample) sample(t);
-    const bool done = res.severed && t >= res.time_at_severance + spec.observe_after_severance;
-    const bool last = done || step + 1 == steps_max;
-    if (observer.step) {
-      PickingStepInfo info;
-      info.time = t;
-      info.travel = travel_at(t);
-      if (fruit) {
-        info.has_fruit = true;
-        info.fruit_centre = fruit->position();
-        info.fruit_semi_axes = spec.fruit.semi_axes;
-      } else if (spec.with_fruit) {  // settling: drawn where it will be placed
-        info.has_fruit = true;
-        info.fruit_centre = fruit_centre_now();
-        info.fruit_semi_axes = spec.fruit.semi_axes;
-      }
-      observer.step(sim, info, last);
-    }
-    if (observer.progress && (step + 1) % progress_every == 0) {
-      res.steps = step + 1;
-      res.broken_bonds = static_cast<int>(sim.breaks().size());
-      res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      observer.progress(std::min(1.0, t / spec.max_time), res);
-    }
-    if (done) {
-      ++step;
-      break;
-    }
+    p.slip = mean_x(gripped_) - gripped_x0_;
+    res_.slip_max = std::max(res_.slip_max, std::abs(p.slip));
+    grip_sum_ += p.grip_force;
+    ++grip_n_;
   }
-  if (res.curve.back().time < s.time) sample(s.time);
-  res.steps = step;
-  res.neighbor_rebuilds = sim.neighbor_rebuilds();
-  res.end_time = s.time;
-  for (std::size_t k = 0; k < tools.size(); ++k) {
-    res.tools[k].work = sim.mesh_work(body[k]);
-    if (res.tools[k].moving) res.tool_work_total += res.tools[k].work;
-    if (res.tools[k].rotary) res.peak_torque = std::max(res.peak_torque, res.tools[k].peak_torque);
+
+  double mean_x(const std::vector<int>& idx) const {  // [m] of those particles; 0 for none
+    double m = 0.0;
+    for (int i : idx) m += s_.position[i].x;
+    return idx.empty() ? 0.0 : m / static_cast<double>(idx.size());
   }
-  if (!res.severed) res.energy = res.tool_work_total;
-  if (grip_n > 0) res.grip_force_mean = grip_sum / grip_n;
-  if (res.severed && fruit) {
-    const double T = s.time - res.time_at_severance;
-    res.observed_after_severance = T;
-    res.fruit_fall = res.curve.back().fruit_drop - drop_at_severance;
+
+  // The observer's view after the step that reached time t [s]: the lead travel, the fruit (while it settles,
+  // where it will be placed).
+  void observe_step(double t, bool last) const {
+    PickingStepInfo info;
+    info.time = t;
+    info.travel = lead_travel(spec_, t);
+    if (spec_.with_fruit) {
+      info.has_fruit = true;
+      info.fruit_centre = fruit_ ? fruit_->position() : fruit_centre_now();
+      info.fruit_semi_axes = spec_.fruit.semi_axes;
+    }
+    observer_.step(sim_, info, last);
+  }
+
+  // The running result for the observer's progress after steps_done steps, at time t [s].
+  void report_progress(std::int64_t steps_done, double t) {
+    res_.steps = steps_done;
+    res_.broken_bonds = static_cast<int>(sim_.breaks().size());
+    res_.wall_s = wall_s();
+    observer_.progress(std::min(1.0, t / spec_.max_time), res_);
+  }
+
+  // Held or dropped (lab/picking.h): the largest support over the second half of the window after severance
+  // against half the fruit's weight; the mean support over the whole window and the fall beside it.
+  void judge_fruit() {
+    const double T = s_.time - res_.time_at_severance;
+    res_.observed_after_severance = T;
+    res_.fruit_fall = res_.curve.back().fruit_drop - drop_at_severance_;
     double sum = 0.0;
     int k = 0, late = 0;
-    const double half = res.time_at_severance + 0.5 * T;
-    for (const auto& p : res.curve) {
-      if (p.time <= res.time_at_severance) continue;
+    const double half = res_.time_at_severance + 0.5 * T;
+    for (const auto& p : res_.curve) {
+      if (p.time <= res_.time_at_severance) continue;
       sum += p.fruit_support;
       ++k;
       if (p.time >= half) {
-        res.fruit_support_late_max = late == 0 ? p.fruit_support : std::max(res.fruit_support_late_max, p.fruit_support);
+        res_.fruit_support_late_max = late == 0 ? p.fruit_support : std::max(res_.fruit_support_late_max, p.fruit_support);
         ++late;
       }
     }
-    res.fruit_support_mean = k > 0 ? sum / k : 0.0;
-    if (T > 0.0 && late > 0 && res.fruit_weight > 0.0)
-      res.fruit_held = res.fruit_support_late_max >= 0.5 * res.fruit_weight;
+    res_.fruit_support_mean = k > 0 ? sum / k : 0.0;
+    if (T > 0.0 && late > 0 && res_.fruit_weight > 0.0)
+      res_.fruit_held = res_.fruit_support_late_max >= 0.5 * res_.fruit_weight;
   }
-  for (const auto& b : sim.breaks()) ++res.broken_by_mode[dem::to_string(b.mode)];
-  res.broken_bonds = static_cast<int>(sim.breaks().size());
-  res.breaks = sim.breaks();
-  // The crush zone is that of the cut: breaks within two stalk diameters of the median break. Breaks further
-  // away (the stalk bent over a clamp: the vine holder, the gripper's pad edge) are counted apart.
-  if (!res.breaks.empty()) {
+
+  // The breaks by mode and the crush zone, that of the cut: breaks within two stalk diameters of the median break.
+  // Breaks further away (the stalk bent over a clamp: the vine holder, the gripper's pad edge) are counted apart.
+  void summarise_breaks() {
+    for (const auto& b : sim_.breaks()) ++res_.broken_by_mode[dem::to_string(b.mode)];
+    res_.broken_bonds = static_cast<int>(sim_.breaks().size());
+    res_.breaks = sim_.breaks();
+    if (res_.breaks.empty()) return;
     std::vector<double> xs;
-    for (const auto& b : res.breaks) xs.push_back(b.position.x);
+    for (const auto& b : res_.breaks) xs.push_back(b.position.x);
     std::nth_element(xs.begin(), xs.begin() + static_cast<std::ptrdiff_t>(xs.size() / 2), xs.end());
     const double median = xs[xs.size() / 2];
     std::vector<dem::BreakEvent> near;
-    for (const auto& b : res.breaks)
-      if (std::abs(b.position.x - median) <= 2.0 * spec.stalk.diameter) near.push_back(b);
-    res.cut_position = median;
-    res.broken_away_from_cut = static_cast<int>(res.breaks.size() - near.size());
-    res.crush_zone_width = crush_zone_width(near);
+    for (const auto& b : res_.breaks)
+      if (std::abs(b.position.x - median) <= 2.0 * spec_.stalk.diameter) near.push_back(b);
+    res_.cut_position = median;
+    res_.broken_away_from_cut = static_cast<int>(res_.breaks.size() - near.size());
+    res_.crush_zone_width = crush_zone_width(near);
   }
-  res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  return res;
+
+  double wall_s() const {  // [s] since the run began
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+  }
+
+  const PickingSpec& spec_;
+  const PickingObserver& observer_;
+  const std::chrono::steady_clock::time_point t0_;
+  const dem::StalkModel stalk_;
+  dem::Simulation sim_;
+  dem::State& s_;
+  const int n_;                                // particles
+  PickingResult res_;
+
+  std::vector<int> vine_;                      // particles held at the vine end
+  std::vector<effectors::Tool> tools_;         // as spec_.tools
+  std::vector<int> body_;                      // the simulation's mesh body of each tool
+  std::unique_ptr<effectors::Gripper> gripper_;
+  std::vector<int> attached_;                  // particles bonded to the fruit
+  std::shared_ptr<effectors::FruitBody> fruit_;  // empty while the fruit settles
+  Eigen::Vector3d fruit_x0_ = Eigen::Vector3d::Zero();  // [m] the fruit's centre when placed
+
+  std::int64_t steps_max_ = 0, sample_every_ = 1, progress_every_ = 1;
+  std::vector<int> gripped_;                   // particles between the pads when the grip first holds
+  double gripped_x0_ = 0.0;                    // [m] their mean x then
+  double grip_sum_ = 0.0;                      // [N] grip force summed over the samples while holding
+  int grip_n_ = 0;                             //     and their number
+  double drop_at_severance_ = 0.0;             // [m] the fruit's drop at the severance sample
+};
+
+}  // namespace
+
+PickingResult run_picking(const PickingSpec& spec, const PickingObserver& observer) {
+  spec.validate();
+  PickingRun run(spec, observer);
+  run.start();
+  run.advance();
+  return run.summarise();
 }
 
 nlohmann::json PickingResult::summary(const PickingSpec& spec) const {
