@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <string>
@@ -190,6 +191,27 @@ TEST(Picking, EnergyIsTheMovingToolsWorkAndSummaryKeysCarryUnits) {
   EXPECT_TRUE(j["peak_tool_torque_N_m"].is_null());  // no rotary tool
   const std::string csv = r.series_csv();
   EXPECT_EQ(csv.rfind("time_s,travel_m,cut_force_N,", 0), 0u);
+}
+
+// Until settle_time the fruit's weight is a load on the end particles ramped up over the first two thirds of it
+// (lab/picking.h), and the fruit-end force reads that load: 0 at t = 0, m g from two thirds of settle_time on.
+TEST(Picking, TheSettlingLoadRampsToTheFruitsWeightOverTwoThirdsOfTheSettleTime) {
+  PickingSpec spec = parse(small_design(3.88, false)).spec;
+  ASSERT_GT(spec.settle_time, 0.0);
+  spec.max_time = spec.settle_time + 0.5e-3;  // the settling and the fruit's placement; the blade starts at 3 ms
+  const PickingResult r = run_picking(spec);
+  const double w = r.fruit_weight, ramp_end = 2.0 / 3.0 * spec.settle_time;
+  EXPECT_DOUBLE_EQ(w, spec.fruit.mass * spec.gravity);
+  int rising = 0, full = 0;
+  for (const auto& p : r.curve) {
+    if (p.time > spec.settle_time) break;  // the fruit body is placed by the first step from settle_time on
+    EXPECT_NEAR(p.fruit_force, w * std::min(1.0, p.time / ramp_end), 1e-12 * w) << "t = " << p.time;
+    if (p.time < ramp_end) ++rising;
+    else ++full;
+  }
+  EXPECT_EQ(r.curve.front().fruit_force, 0.0);
+  EXPECT_GT(rising, 2);
+  EXPECT_GT(full, 0);
 }
 
 TEST(Picking, ResultsDoNotDependOnTheThreadCount) {
