@@ -238,6 +238,7 @@ class PickingRun {
     }
   }
 
+  // The gripper (effectors/gripper.h: a mesh body per finger) with the last extra tool material; its set force.
   void add_gripper() {
     if (!spec_.gripper) return;
     gripper_ = std::make_unique<effectors::Gripper>(*spec_.gripper);
