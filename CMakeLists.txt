@@ -57,6 +57,7 @@ target_compile_options(stalklab_options INTERFACE $<$<CONFIG:Release,RelWithDebI
 target_include_directories(stalklab_options INTERFACE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(stalklab_options INTERFACE STALKLAB_VERSION="${PROJECT_VERSION}")
 
+add_subdirectory(config)     # the TOML reader of tool, stalk, design and sweep files
 add_subdirectory(geometry)   # dem uses it for particle–mesh contact
 add_subdirectory(dem)
 add_subdirectory(render)     # headless frames, snapshots, VTK export (reads dem and geometry, never writes physics)
