@@ -1,5 +1,6 @@
 # stalklab::effectors — rigid tools: mesh + contact material + kinematics + frames, described in TOML;
-# the test-rig mesh generator. toml++ stays inside tool_toml.cpp (and tool_toml.h for embedded tool tables).
+# the test-rig mesh generator. toml++ stays inside tool_toml.cpp (read through stalklab::config) and tool_toml.h
+# (for embedded tool tables).
 add_library(stalklab_effectors
   speed_profile.cpp
   kinematics.cpp
@@ -16,5 +17,6 @@ target_link_libraries(stalklab_effectors
           stalklab::geometry
           Eigen3::Eigen
           tomlplusplus::tomlplusplus
-  PRIVATE stalklab::options)
+  PRIVATE stalklab::config
+          stalklab::options)
 target_include_directories(stalklab_effectors PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)

@@ -1,306 +1,47 @@
-// Tool TOML reader: the only file that includes toml++ in effectors/. Schema: tool_toml.h.
+// Tool TOML reader: the only file that reads toml++ tables in effectors/ (through config::Reader). Schema:
+// tool_toml.h.
 #include "effectors/tool_toml.h"
 
 #include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <initializer_list>
-#include <locale>
-#include <numbers>
 #include <optional>
 #include <sstream>
 #include <utility>
+
+#include "config/reader.h"
 
 namespace stalklab::effectors {
 namespace {
 
 namespace fs = std::filesystem;
-
-// ---- units ----
-
-struct Unit {
-  const char* suffix;  // appended to the key's base name ("" = the SI spelling)
-  double factor;       // [SI per unit]
-  const char* label;   // for messages
-};
-using Family = std::vector<Unit>;  // first entry: the SI spelling
-
-constexpr double kDeg = std::numbers::pi / 180.0;
-const Family kLength{{"", 1.0, "m"}, {"_mm", 1e-3, "mm"}};
-const Family kSpeed{{"", 1.0, "m/s"}, {"_mm_per_s", 1e-3, "mm/s"}};
-const Family kAcceleration{{"", 1.0, "m/s^2"}, {"_mm_per_s2", 1e-3, "mm/s^2"}};
-const Family kAngle{{"", 1.0, "rad"}, {"_deg", kDeg, "deg"}};
-const Family kAngularSpeed{{"", 1.0, "rad/s"}, {"_deg_per_s", kDeg, "deg/s"}};
-const Family kAngularAcceleration{{"", 1.0, "rad/s^2"}, {"_deg_per_s2", kDeg, "deg/s^2"}};
-const Family kTime{{"", 1.0, "s"}, {"_ms", 1e-3, "ms"}};
-const Family kModulus{{"", 1.0, "Pa"}, {"_MPa", 1e6, "MPa"}, {"_GPa", 1e9, "GPa"}};
-const Family kDensity{{"", 1.0, "kg/m^3"}};
-const Family kDimensionless{{"", 1.0, "-"}};
-
-std::string join(const std::vector<std::string>& items) {
-  std::string out;
-  for (const std::string& s : items) out += (out.empty() ? "" : ", ") + s;
-  return out;
-}
-
-std::string format_number(double v) {
-  std::ostringstream s;
-  s.imbue(std::locale::classic());
-  s << v;
-  return s.str();
-}
-
-int edit_distance(const std::string& a, const std::string& b) {
-  std::vector<int> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = static_cast<int>(j);
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    int diagonal = row[0];
-    row[0] = static_cast<int>(i);
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const int up = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      diagonal = up;
-    }
-  }
-  return row[b.size()];
-}
-
-std::string type_name(const toml::node& n) {
-  std::ostringstream s;
-  s << n.type();
-  return s.str();
-}
-
-// The keys of a tool file's top level (parse_tool_table), for the hint about a key placed after a header.
-bool is_top_level_key(const std::string& key) {
-  static const std::vector<std::string> kKeys{"name",     "reference_point", "reference_point_mm", "mesh",
-                                              "material", "tool_from_mesh",  "world_from_tool",    "motion"};
-  return std::find(kKeys.begin(), kKeys.end(), key) != kKeys.end();
-}
-
-// A key the reader accepts: a plain key, or a quantity with unit spellings.
-struct KeyDecl {
-  std::string name;
-  const Family* family = nullptr;  // nullptr: plain key (string, table, integer, dimensionless vector)
-};
-
-struct Context {
-  std::string source;  // file name for messages
-  fs::path base_dir;   // for relative mesh paths
-};
-
-// A number read from a quantity key, converted to SI.
-struct Number {
-  double si = 0.0;         // [SI]
-  double raw = 0.0;        // as written
-  std::string key;         // the spelling used
-  const Unit* unit = nullptr;
-};
-
-struct Vector {
-  Eigen::Vector3d si = Eigen::Vector3d::Zero();
-  std::string key;
-};
-
-// Reads one TOML table; every message names SOURCE:key.path.
-class Reader {
- public:
-  Reader(const toml::table& table, const Context& ctx, std::string path)
-      : table_(&table), ctx_(&ctx), path_(std::move(path)) {}
-
-  const std::string& path() const { return path_; }
-  const Context& context() const { return *ctx_; }
-  std::string key_path(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
-  std::string where() const { return ctx_->source + (path_.empty() ? "" : ":" + path_); }
-
-  [[noreturn]] void fail(const std::string& key, const std::string& message) const {
-    const std::string at_key = key.empty() ? path_ : key_path(key);
-    std::string text = ctx_->source + (at_key.empty() ? "" : ":" + at_key) + ": " + message;
-    const toml::node* at = key.empty() ? nullptr : table_->get(key);
-    if (at && at->source().begin.line > 0) text += " (line " + std::to_string(at->source().begin.line) + ")";
-    throw ToolError(text);
-  }
-
-  // Sets the valid keys (quantities expand to their unit spellings) and refuses any other key.
-  void declare(const std::vector<KeyDecl>& keys) {
-    valid_.clear();
-    for (const KeyDecl& k : keys) {
-      if (!k.family) {
-        valid_.push_back(k.name);
-        continue;
-      }
-      for (const Unit& u : *k.family) valid_.push_back(k.name + u.suffix);
-    }
-    for (auto&& [key, node] : *table_) {
-      const std::string name(key.str());
-      if (std::find(valid_.begin(), valid_.end(), name) != valid_.end()) continue;
-      std::string hint;
-      int best = 1 << 30;
-      for (const std::string& v : valid_) {
-        const int d = edit_distance(name, v);
-        if (d < best) {
-          best = d;
-          hint = v;
-        }
-      }
-      const bool close = best <= std::max<int>(2, static_cast<int>(name.size()) / 3);
-      std::string text = ctx_->source + ":" + key_path(name) + ": unknown key '" + name + "' (" +
-                         (close ? "did you mean '" + hint + "'? " : "") + "valid: " + join(valid_) + ")";
-      if (!path_.empty() && is_top_level_key(name)) {
-        text += "; '" + name + "' is a top-level key: in TOML a key after a [table] header belongs to that "
-                "table, so write top-level keys before the first header";
-      }
-      if (key.source().begin.line > 0) text += " (line " + std::to_string(key.source().begin.line) + ")";
-      throw ToolError(text);
-    }
-  }
-
-  const toml::node* find(const std::string& key) const { return table_->get(key); }
-  bool has(const std::string& key) const { return find(key) != nullptr; }
-
-  std::optional<Number> quantity(const std::string& base, const Family& family) const {
-    std::optional<Number> out;
-    for (const Unit& u : family) {
-      const std::string key = base + u.suffix;
-      const toml::node* n = find(key);
-      if (!n) continue;
-      if (out) fail(key, "give one of '" + out->key + "' and '" + key + "', not both");
-      if (!n->is_number()) fail(key, "expected a number [" + std::string(u.label) + "], got " + type_name(*n));
-      const double raw = *n->value<double>();
-      out = Number{raw * u.factor, raw, key, &u};
-    }
-    return out;
-  }
-
-  Number required_quantity(const std::string& base, const Family& family) const {
-    std::optional<Number> q = quantity(base, family);
-    if (!q) fail(base, "missing required key (give " + spellings(base, family) + ")");
-    return *q;
-  }
-
-  std::optional<Vector> vector(const std::string& base, const Family& family) const {
-    std::optional<Vector> out;
-    for (const Unit& u : family) {
-      const std::string key = base + u.suffix;
-      const toml::node* n = find(key);
-      if (!n) continue;
-      if (out) fail(key, "give one of '" + out->key + "' and '" + key + "', not both");
-      const toml::array* a = n->as_array();
-      if (!a || a->size() != 3) {
-        fail(key, "expected an array of 3 numbers [" + std::string(u.label) + "], got " +
-                      (a ? "an array of " + std::to_string(a->size()) : type_name(*n)));
-      }
-      Vector v;
-      v.key = key;
-      for (int i = 0; i < 3; ++i) {
-        const toml::node* e = a->get(static_cast<std::size_t>(i));
-        if (!e->is_number()) fail(key, "element " + std::to_string(i) + " is a " + type_name(*e) + ", expected a number");
-        v.si[i] = *e->value<double>() * u.factor;
-      }
-      if (!v.si.allFinite()) fail(key, "every element must be finite");
-      out = v;
-    }
-    return out;
-  }
-
-  std::optional<std::string> string(const std::string& key, const std::vector<std::string>& allowed = {}) const {
-    const toml::node* n = find(key);
-    if (!n) return std::nullopt;
-    if (!n->is_string()) {
-      fail(key, "expected a string" + (allowed.empty() ? std::string() : " (one of " + join(allowed) + ")") +
-                    ", got " + type_name(*n));
-    }
-    std::string s = *n->value<std::string>();
-    if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), s) == allowed.end()) {
-      fail(key, "'" + s + "' is not valid (valid: " + join(allowed) + ")");
-    }
-    return s;
-  }
-
-  std::optional<int> integer(const std::string& key, int min_value) const {
-    const toml::node* n = find(key);
-    if (!n) return std::nullopt;
-    if (!n->is_integer()) fail(key, "expected an integer >= " + std::to_string(min_value) + ", got " + type_name(*n));
-    const std::int64_t v = n->as_integer()->get();
-    if (v < min_value || v > 1'000'000) {
-      fail(key, std::to_string(v) + " is out of range (valid: " + std::to_string(min_value) + " to 1000000)");
-    }
-    return static_cast<int>(v);
-  }
-
-  std::optional<Reader> table(const std::string& key) const {
-    const toml::node* n = find(key);
-    if (!n) return std::nullopt;
-    if (!n->is_table()) fail(key, "expected a table, got " + type_name(*n));
-    return Reader(*n->as_table(), *ctx_, key_path(key));
-  }
-
-  // An array of tables ([[key]] or key = [{...}, ...]); empty when absent.
-  std::vector<Reader> tables(const std::string& key) const {
-    std::vector<Reader> out;
-    const toml::node* n = find(key);
-    if (!n) return out;
-    const toml::array* a = n->as_array();
-    if (!a) fail(key, "expected an array of tables ([[" + key_path(key) + "]]), got " + type_name(*n));
-    for (std::size_t i = 0; i < a->size(); ++i) {
-      const toml::table* t = a->get(i)->as_table();
-      if (!t) fail(key, "element " + std::to_string(i) + " is a " + type_name(*a->get(i)) + ", expected a table");
-      out.emplace_back(*t, *ctx_, key_path(key) + "[" + std::to_string(i) + "]");
-    }
-    return out;
-  }
-
-  // ---- range checks (messages name the key as written and its unit) ----
-
-  // > 0; infinity allowed when `allow_infinite`.
-  double positive(const Number& n, bool allow_infinite = false) const {
-    if (!(n.si > 0.0) || (!allow_infinite && std::isinf(n.si))) {
-      fail(n.key, format_number(n.raw) + " is out of range (valid: > 0 " + n.unit->label +
-                      (allow_infinite ? ", or inf" : ", finite") + ")");
-    }
-    return n.si;
-  }
-  double non_negative(const Number& n) const {
-    if (!(n.si >= 0.0) || std::isinf(n.si)) {
-      fail(n.key, format_number(n.raw) + " is out of range (valid: >= 0 " + n.unit->label + ", finite)");
-    }
-    return n.si;
-  }
-  double finite(const Number& n) const {
-    if (!std::isfinite(n.si)) fail(n.key, format_number(n.raw) + " is not valid (valid: a finite number)");
-    return n.si;
-  }
-  Eigen::Vector3d unit_vector(const Vector& v) const {
-    const double len = v.si.norm();
-    if (!(len > 0.0)) fail(v.key, "[0, 0, 0] has no direction (valid: a non-zero 3-vector; it is normalised)");
-    return v.si / len;
-  }
-
- private:
-  // "'speed' [m/s] or 'speed_mm_per_s' [mm/s]"
-  static std::string spellings(const std::string& base, const Family& family) {
-    std::string out;
-    for (std::size_t i = 0; i < family.size(); ++i) {
-      out += (i == 0 ? "" : " or ") + ("'" + base + family[i].suffix + "' [" + family[i].label + "]");
-    }
-    return out;
-  }
-
-  const toml::table* table_;
-  const Context* ctx_;
-  std::string path_;
-  std::vector<std::string> valid_;
-};
+using config::Quantity;
+using config::Reader;
+using config::UnitFamily;
+using config::Vector3;
+using config::format_number;
+using config::join;
+using config::kAcceleration;
+using config::kAngle;
+using config::kAngularAcceleration;
+using config::kAngularSpeed;
+using config::kDensity;
+using config::kDimensionless;
+using config::kLength;
+using config::kModulus;
+using config::kSpeed;
+using config::kTime;
 
 // ---- frames ----
 
-geometry::RigidTransform parse_frame(const Reader& r) {
-  Reader t = r;
-  t.declare({{"translation", &kLength}, {"axis"}, {"angle", &kAngle}});
+geometry::RigidTransform parse_frame(const Reader& t) {
+  const std::optional<Vector3> translation = t.vector_quantity("translation", kLength);
+  const std::optional<Vector3> axis = t.vector_quantity("axis", kDimensionless);
+  const std::optional<Quantity> angle = t.quantity("angle", kAngle);
+  t.finish();
   geometry::RigidTransform x;
-  if (auto v = t.vector("translation", kLength)) x.translation = v->si;
-  const std::optional<Vector> axis = t.vector("axis", kDimensionless);
-  const std::optional<Number> angle = t.quantity("angle", kAngle);
+  if (translation) x.translation = translation->si;
   if (angle && !axis) t.fail("", "'" + angle->key + "' needs 'axis' (the rotation axis, a non-zero 3-vector)");
   if (axis && !angle) t.fail("axis", "needs 'angle' or 'angle_deg' (the rotation about it)");
   if (angle) x = geometry::RigidTransform::from_axis_angle(t.unit_vector(*axis), t.finite(*angle), x.translation);
@@ -308,6 +49,8 @@ geometry::RigidTransform parse_frame(const Reader& r) {
 }
 
 // ---- mesh ----
+
+constexpr int kMaxCount = 1'000'000;  // the most segments a generator parameter may ask for
 
 template <class P>
 struct ParamSpec {
@@ -321,24 +64,9 @@ struct ParamSpec {
   int min_count = 1;
 };
 
-// Reads a generator's parameters over its defaults; `extra` declares keys the caller reads itself.
+// Reads a generator's parameters over its defaults (the caller reads 'generator' and any key of its own).
 template <class P>
-P read_params(Reader& r, const std::vector<ParamSpec<P>>& specs, const std::vector<KeyDecl>& extra = {}) {
-  std::vector<KeyDecl> decls{{"generator"}};
-  decls.insert(decls.end(), extra.begin(), extra.end());
-  for (const ParamSpec<P>& s : specs) {
-    switch (s.kind) {
-      case ParamSpec<P>::kPositiveLength:
-      case ParamSpec<P>::kNonNegativeLength:
-      case ParamSpec<P>::kLength:
-      case ParamSpec<P>::kPoint: decls.push_back({s.name, &kLength}); break;
-      case ParamSpec<P>::kPositiveAngle:
-      case ParamSpec<P>::kNonNegativeAngle: decls.push_back({s.name, &kAngle}); break;
-      case ParamSpec<P>::kCount:
-      case ParamSpec<P>::kDirection: decls.push_back({s.name}); break;
-    }
-  }
-  r.declare(decls);
+P read_params(const Reader& r, const std::vector<ParamSpec<P>>& specs) {
   P p;  // the generator's defaults
   for (const ParamSpec<P>& s : specs) {
     switch (s.kind) {
@@ -358,13 +86,13 @@ P read_params(Reader& r, const std::vector<ParamSpec<P>>& specs, const std::vect
         if (auto q = r.quantity(s.name, kAngle)) p.*s.number = r.non_negative(*q);
         break;
       case ParamSpec<P>::kCount:
-        if (auto n = r.integer(s.name, s.min_count)) p.*s.count = *n;
+        if (auto n = r.integer(s.name, s.min_count, kMaxCount)) p.*s.count = static_cast<int>(*n);
         break;
       case ParamSpec<P>::kPoint:
-        if (auto v = r.vector(s.name, kLength)) p.*s.vector = v->si;
+        if (auto v = r.vector_quantity(s.name, kLength)) p.*s.vector = v->si;
         break;
       case ParamSpec<P>::kDirection:
-        if (auto v = r.vector(s.name, kDimensionless)) p.*s.vector = r.unit_vector(*v);
+        if (auto v = r.vector_quantity(s.name, kDimensionless)) p.*s.vector = r.unit_vector(*v);
         break;
     }
   }
@@ -372,7 +100,7 @@ P read_params(Reader& r, const std::vector<ParamSpec<P>>& specs, const std::vect
 }
 
 template <class P>
-MeshGenerator read_generator(Reader& r, const std::vector<ParamSpec<P>>& specs) {
+MeshGenerator read_generator(const Reader& r, const std::vector<ParamSpec<P>>& specs) {
   return MeshGenerator{read_params(r, specs)};
 }
 
@@ -397,7 +125,7 @@ std::vector<ParamSpec<P>> blade_specs(std::initializer_list<ParamSpec<P>> more) 
   return specs;
 }
 
-MeshGenerator parse_generator(Reader& r, const std::string& name) {
+MeshGenerator parse_generator(const Reader& r, const std::string& name) {
   using namespace geometry;
   using Blade = ParamSpec<ShearBladeParams>;
   using Indenter = ParamSpec<BendingIndenterParams>;
@@ -483,9 +211,9 @@ MeshGenerator parse_generator(Reader& r, const std::string& name) {
         r,
         blade_specs<ScissorBladeParams>({{"gap", S::kNonNegativeLength, &ScissorBladeParams::gap},
                                          {"opening_angle", S::kNonNegativeAngle, &ScissorBladeParams::opening_angle},
-                                         {"pivot_offset", S::kNonNegativeLength, &ScissorBladeParams::pivot_offset}}),
-        {{"which"}});
+                                         {"pivot_offset", S::kNonNegativeLength, &ScissorBladeParams::pivot_offset}}));
     const std::optional<std::string> which = r.string("which", {"lower", "upper"});
+    r.finish();  // a misspelt 'which' is an unknown key, not a missing one
     if (!which) {
       r.fail("which", "missing required key (valid: lower, upper: the blade at x < 0 with its edge up, or at x > 0 "
                       "with its edge down)");
@@ -520,10 +248,12 @@ geometry::Axis parse_axis(const Reader& r, const std::string& text, const std::s
   r.fail(key, "'" + text + "' is not an axis (valid: +x, -x, +y, -y, +z, -z)");
 }
 
-MeshSource parse_mesh(Reader r) {
+// Relative mesh paths resolve against `base_dir`.
+MeshSource parse_mesh(const Reader& r, const fs::path& base_dir) {
   if (r.has("generator")) {
     const std::string name = *r.string("generator", generator_names());
     MeshGenerator g = parse_generator(r, name);
+    r.finish();
     try {
       (void)generate_mesh(g);  // the generator's own range checks (e.g. edge radius against thickness)
     } catch (const geometry::MeshError& e) {
@@ -535,7 +265,6 @@ MeshSource parse_mesh(Reader r) {
     r.fail("", "needs 'file' (a mesh file: STL, OBJ, PLY, glTF) or 'generator' (one of " +
                    join(generator_names()) + ")");
   }
-  r.declare({{"file"}, {"units"}, {"scale"}, {"axes"}});
   MeshFile f;
   const std::string file = *r.string("file");
   static const std::vector<std::pair<std::string, double>> kUnits{
@@ -549,7 +278,7 @@ MeshSource parse_mesh(Reader r) {
   double scale = 1.0;
   if (auto s = r.quantity("scale", kDimensionless)) scale = r.positive(*s);
   f.load.unit_scale = unit * scale;
-  if (const toml::node* n = r.find("axes")) {
+  if (const toml::node* n = r.node("axes")) {
     const toml::array* a = n->as_array();
     if (!a || a->size() != 3) r.fail("axes", "expected an array of 3 axis names such as [\"+x\", \"-z\", \"+y\"]");
     geometry::Axis axes[3];
@@ -565,8 +294,9 @@ MeshSource parse_mesh(Reader r) {
     }
     f.load.axes = geometry::AxisRemap{axes[0], axes[1], axes[2]};
   }
+  r.finish();
   fs::path path(file);
-  if (path.is_relative()) path = r.context().base_dir / path;
+  if (path.is_relative()) path = base_dir / path;
   path = path.lexically_normal();
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) {
@@ -579,8 +309,8 @@ MeshSource parse_mesh(Reader r) {
 
 // ---- material ----
 
-ToolMaterial parse_material(const Reader& parent) {
-  const toml::node* n = parent.find("material");
+// `n`: the parent's 'material' value (a preset name or a table), nullptr when absent.
+ToolMaterial parse_material(const Reader& parent, const toml::node* n) {
   if (!n) return tool_material_preset("steel");
   if (n->is_string()) {
     const std::string name = *parent.string("material", tool_material_preset_names());
@@ -588,22 +318,23 @@ ToolMaterial parse_material(const Reader& parent) {
   }
   if (!n->is_table()) {
     parent.fail("material", "expected a preset name (one of " + join(tool_material_preset_names()) +
-                                ") or a [material] table, got " + type_name(*n));
+                                ") or a [material] table, got " + config::type_name(*n));
   }
-  Reader r = *parent.table("material");
-  r.declare({{"preset"}, {"name"}, {"density", &kDensity}, {"youngs_modulus", &kModulus}, {"poisson_ratio"},
-             {"stalk_contact"}});
-  ToolMaterial m;
+  const Reader r = *parent.table("material");
   const std::optional<std::string> preset = r.string("preset", tool_material_preset_names());
-  if (preset) m = tool_material_preset(*preset);
-  const std::optional<Number> density = r.quantity("density", kDensity);
-  const std::optional<Number> modulus = r.quantity("youngs_modulus", kModulus);
-  const std::optional<Number> poisson = r.quantity("poisson_ratio", kDimensionless);
+  const std::optional<std::string> name = r.string("name");
+  const std::optional<Quantity> density = r.quantity("density", kDensity);
+  const std::optional<Quantity> modulus = r.quantity("youngs_modulus", kModulus);
+  const std::optional<Quantity> poisson = r.quantity("poisson_ratio", kDimensionless);
+  const std::optional<Reader> c = r.table("stalk_contact");
+  r.finish();
   if (!preset && !(density && modulus && poisson)) {
     r.fail("", "without 'preset' (one of " + join(tool_material_preset_names()) +
                    ") give all of density, youngs_modulus and poisson_ratio");
   }
-  if (auto name = r.string("name")) {
+  ToolMaterial m;
+  if (preset) m = tool_material_preset(*preset);
+  if (name) {
     m.material.name = *name;
   } else if (!preset) {
     m.material.name = "custom";
@@ -611,28 +342,27 @@ ToolMaterial parse_material(const Reader& parent) {
   if (density) m.material.density = r.positive(*density);
   if (modulus) m.material.youngs_modulus = r.positive(*modulus);
   if (poisson) {
-    const double nu = poisson->si;
-    if (!(nu > -1.0 && nu < 0.5)) r.fail(poisson->key, format_number(nu) + " is out of range (valid: -1 < nu < 0.5)");
-    m.material.poisson_ratio = nu;
+    if (!(poisson->si > -1.0 && poisson->si < 0.5)) r.out_of_range(*poisson, "-1 < nu < 0.5");
+    m.material.poisson_ratio = poisson->si;
   }
-  if (std::optional<Reader> c = r.table("stalk_contact")) {
-    c->declare({{"restitution"}, {"static_friction"}, {"rolling_friction"}, {"rolling_model"}});
+  if (c) {
     dem::InteractionProperties p = m.stalk_contact.value_or(dem::InteractionProperties{});
     if (auto e = c->quantity("restitution", kDimensionless)) {
-      if (!(e->si > 0.0 && e->si <= 1.0)) c->fail(e->key, format_number(e->si) + " is out of range (valid: 0 < e <= 1)");
+      if (!(e->si > 0.0 && e->si <= 1.0)) c->out_of_range(*e, "0 < e <= 1");
       p.restitution = e->si;
     }
     if (auto f = c->quantity("static_friction", kDimensionless)) {
-      if (!(f->si >= 0.0) || std::isinf(f->si)) c->fail(f->key, format_number(f->si) + " is out of range (valid: >= 0)");
+      if (!(f->si >= 0.0) || std::isinf(f->si)) c->out_of_range(*f, ">= 0");
       p.static_friction = f->si;
     }
     if (auto f = c->quantity("rolling_friction", kDimensionless)) {
-      if (!(f->si >= 0.0) || std::isinf(f->si)) c->fail(f->key, format_number(f->si) + " is out of range (valid: >= 0)");
+      if (!(f->si >= 0.0) || std::isinf(f->si)) c->out_of_range(*f, ">= 0");
       p.rolling_friction = f->si;
     }
     if (auto model = c->string("rolling_model", {"edem_standard", "type_a"})) {
       p.rolling_model = *model == "type_a" ? dem::RollingModel::kTypeA : dem::RollingModel::kEdemStandard;
     }
+    c->finish();
     m.stalk_contact = p;
   }
   return m;
@@ -651,93 +381,104 @@ MotionFrame parse_motion_frame(const Reader& r) {
   return f && *f == "tool" ? MotionFrame::kTool : MotionFrame::kWorld;
 }
 
+// A speed profile as read: the profile without its speed, and the speed key (required; checked after finish()).
+struct ProfileKeys {
+  SpeedProfile profile;
+  std::optional<Quantity> speed;
+};
+
 // Speed profile keys with the given base names (speed/acceleration/... or angular_...), limit key `limit`.
-SpeedProfile parse_profile(const Reader& r, const std::string& prefix, const Family& speed, const Family& accel,
-                           const std::string& limit, const Family& limit_family) {
-  SpeedProfile p;
-  p.speed = r.positive(r.required_quantity(prefix + "speed", speed));
+ProfileKeys parse_profile(const Reader& r, const std::string& prefix, const UnitFamily& speed,
+                          const UnitFamily& accel, const std::string& limit, const UnitFamily& limit_family) {
+  ProfileKeys out;
+  SpeedProfile& p = out.profile;
+  out.speed = r.quantity(prefix + "speed", speed);
   if (auto a = r.quantity(prefix + "acceleration", accel)) p.acceleration = r.positive(*a, true);
   p.deceleration = p.acceleration;
   if (auto b = r.quantity(prefix + "deceleration", accel)) p.deceleration = r.positive(*b, true);
   if (auto d = r.quantity(limit, limit_family)) p.distance = r.positive(*d, true);
   if (auto t = r.quantity("delay", kTime)) p.delay = r.non_negative(*t);
+  return out;
+}
+
+// The profile with its required speed (call after the table's finish()).
+SpeedProfile finish_profile(const Reader& r, const ProfileKeys& keys, const std::string& base,
+                            const UnitFamily& speed) {
+  SpeedProfile p = keys.profile;
+  p.speed = r.positive(r.require(keys.speed, base, speed));
   return p;
 }
 
-ParsedMotion parse_motion(Reader r, bool top_level) {
+Keyframe parse_keyframe(const Reader& k, const std::vector<Reader>& key_tables, std::size_t j,
+                        const std::vector<Keyframe>& earlier) {
+  const std::optional<Quantity> time = k.quantity("time", kTime);
+  const std::optional<Vector3> offset = k.vector_quantity("offset", kLength);
+  const std::optional<Quantity> angle = k.quantity("angle", kAngle);
+  k.finish();
+  Keyframe key;
+  const Quantity t = k.require(time, "time", kTime);
+  key.time = k.non_negative(t);
+  if (offset) key.offset = offset->si;
+  if (angle) key.angle = k.finite(*angle);
+  if (j > 0 && !(key.time > earlier.back().time)) {
+    k.fail(t.key, format_number(t.raw) + " is not after " + key_tables[j - 1].key_path(t.key) + " = " +
+                      format_number(earlier.back().time / t.factor) + " (valid: strictly increasing times)");
+  }
+  if (key.time == 0.0 && !(key.offset.isZero(0.0) && key.angle == 0.0)) {
+    k.fail("", "a key at time 0 is the start pose: its offset must be [0, 0, 0] and its angle 0 (the "
+               "motion starts where the tool is; move the tool with [world_from_tool] instead)");
+  }
+  return key;
+}
+
+ParsedMotion parse_motion(const Reader& r, bool top_level) {
   static const std::vector<std::string> kTypes{"fixed", "linear", "rotation", "keyframes", "sequence"};
   if (!r.has("type")) r.fail("type", "missing required key 'type' (valid: " + join(kTypes) + ")");
   const std::string type = *r.string("type", kTypes);
-  std::vector<KeyDecl> keys{{"type"}, {"duration", &kTime}};
-  if (top_level) keys.push_back({"travel_direction"});
-  if (type == "linear") {
-    keys.insert(keys.end(), {{"direction"}, {"frame"}, {"speed", &kSpeed}, {"acceleration", &kAcceleration},
-                             {"deceleration", &kAcceleration}, {"distance", &kLength}, {"delay", &kTime}});
-  } else if (type == "rotation") {
-    keys.insert(keys.end(), {{"pivot", &kLength}, {"axis"}, {"frame"}, {"angular_speed", &kAngularSpeed},
-                             {"angular_acceleration", &kAngularAcceleration},
-                             {"angular_deceleration", &kAngularAcceleration}, {"angle", &kAngle},
-                             {"delay", &kTime}});
-  } else if (type == "keyframes") {
-    keys.insert(keys.end(), {{"axis"}, {"frame"}, {"keys"}});
-  } else if (type == "sequence") {
-    keys.push_back({"segments"});
-  }
-  r.declare(keys);
-
+  // The keys read depend on the type: an unknown key's message lists those of this type only.
   ParsedMotion out;
   if (auto d = r.quantity("duration", kTime)) out.duration = r.positive(*d);
   if (top_level) {
-    if (auto v = r.vector("travel_direction", kDimensionless)) out.travel_direction = r.unit_vector(*v);
+    if (auto v = r.vector_quantity("travel_direction", kDimensionless)) out.travel_direction = r.unit_vector(*v);
   }
   const std::string where = r.where();
   if (type == "linear") {
     LinearMotion m;
-    if (auto v = r.vector("direction", kDimensionless)) m.direction = r.unit_vector(*v);
+    if (auto v = r.vector_quantity("direction", kDimensionless)) m.direction = r.unit_vector(*v);
     m.frame = parse_motion_frame(r);
-    m.profile = parse_profile(r, "", kSpeed, kAcceleration, "distance", kLength);
+    const ProfileKeys profile = parse_profile(r, "", kSpeed, kAcceleration, "distance", kLength);
+    r.finish();
+    m.profile = finish_profile(r, profile, "speed", kSpeed);
     out.motion = Motion::linear(m, where);
   } else if (type == "rotation") {
     RotationMotion m;
-    const std::optional<Vector> pivot = r.vector("pivot", kLength);
+    const std::optional<Vector3> pivot = r.vector_quantity("pivot", kLength);
+    const std::optional<Vector3> axis = r.vector_quantity("axis", kDimensionless);
+    m.frame = parse_motion_frame(r);
+    const ProfileKeys profile = parse_profile(r, "angular_", kAngularSpeed, kAngularAcceleration, "angle", kAngle);
+    r.finish();
     if (!pivot) r.fail("pivot", "missing required key (give 'pivot' [m] or 'pivot_mm' [mm], a point on the axis)");
     m.pivot = pivot->si;
-    const std::optional<Vector> axis = r.vector("axis", kDimensionless);
     if (!axis) r.fail("axis", "missing required key (the rotation axis, a non-zero 3-vector, right-handed)");
     m.axis = r.unit_vector(*axis);
-    m.frame = parse_motion_frame(r);
-    m.profile = parse_profile(r, "angular_", kAngularSpeed, kAngularAcceleration, "angle", kAngle);
+    m.profile = finish_profile(r, profile, "angular_speed", kAngularSpeed);
     out.motion = Motion::rotation(m, where);
   } else if (type == "keyframes") {
     KeyframeMotion m;
-    if (auto v = r.vector("axis", kDimensionless)) m.axis = r.unit_vector(*v);
+    if (auto v = r.vector_quantity("axis", kDimensionless)) m.axis = r.unit_vector(*v);
     m.frame = parse_motion_frame(r);
     const std::vector<Reader> key_tables = r.tables("keys");
+    r.finish();
     if (key_tables.empty()) {
       r.fail("keys", "missing or empty (valid: one [[" + r.key_path("keys") + "]] table or more)");
     }
     for (std::size_t j = 0; j < key_tables.size(); ++j) {
-      Reader k = key_tables[j];
-      k.declare({{"time", &kTime}, {"offset", &kLength}, {"angle", &kAngle}});
-      Keyframe key;
-      key.time = k.non_negative(k.required_quantity("time", kTime));
-      if (auto v = k.vector("offset", kLength)) key.offset = v->si;
-      if (auto a = k.quantity("angle", kAngle)) key.angle = k.finite(*a);
-      if (j > 0 && !(key.time > m.keys.back().time)) {
-        const std::optional<Number> t = k.quantity("time", kTime);
-        k.fail(t->key, format_number(t->raw) + " is not after " + key_tables[j - 1].key_path(t->key) + " = " +
-                           format_number(m.keys.back().time / t->unit->factor) +
-                           " (valid: strictly increasing times)");
-      }
-      if (key.time == 0.0 && !(key.offset.isZero(0.0) && key.angle == 0.0)) {
-        k.fail("", "a key at time 0 is the start pose: its offset must be [0, 0, 0] and its angle 0 (the "
-                   "motion starts where the tool is; move the tool with [world_from_tool] instead)");
-      }
-      m.keys.push_back(key);
+      m.keys.push_back(parse_keyframe(key_tables[j], key_tables, j, m.keys));
     }
     out.motion = Motion::keyframes(m, where);
   } else if (type == "sequence") {
     const std::vector<Reader> segments = r.tables("segments");
+    r.finish();
     if (segments.empty()) {
       r.fail("segments", "missing or empty (valid: one [[" + r.key_path("segments") + "]] table or more)");
     }
@@ -754,39 +495,43 @@ ParsedMotion parse_motion(Reader r, bool top_level) {
       parts.push_back(s);
     }
     out.motion = Motion::sequence(std::move(parts), where);
+  } else {
+    r.finish();  // fixed
   }
   return out;
 }
 
-}  // namespace
-
-ToolSpec parse_tool_table(const toml::table& table, const std::string& source_name, const fs::path& base_dir,
-                          const std::string& key_prefix) {
-  const Context ctx{source_name, base_dir};
-  Reader top(table, ctx, key_prefix);
-  top.declare({{"name"}, {"reference_point", &kLength}, {"mesh"}, {"material"}, {"tool_from_mesh"},
-               {"world_from_tool"}, {"motion"}});
+ToolSpec read_tool(const Reader& top, const std::string& source_name, const fs::path& base_dir) {
+  // Every top-level key is looked up before the tables are read, so that a top-level key written after a
+  // [header] (and so inside that table) is reported as such.
+  const std::optional<std::string> name = top.string("name");
+  const std::optional<Vector3> reference_point = top.vector_quantity("reference_point", kLength);
+  const std::optional<Reader> mesh = top.table("mesh");
+  const toml::node* material = top.node("material");
+  const std::optional<Reader> tool_from_mesh = top.table("tool_from_mesh");
+  const std::optional<Reader> world_from_tool_table = top.table("world_from_tool");
+  const std::optional<Reader> motion_table = top.table("motion");
+  top.finish();
   ToolSpec spec;
   spec.source = source_name;
-  if (auto name = top.string("name")) {
+  if (name) {
     spec.name = *name;
   } else {
     const std::string stem = fs::path(source_name).stem().string();
     spec.name = stem.empty() ? "tool" : stem;
   }
-  if (auto p = top.vector("reference_point", kLength)) spec.reference_point = p->si;
-  const std::optional<Reader> mesh = top.table("mesh");
+  if (reference_point) spec.reference_point = reference_point->si;
   if (!mesh) top.fail("mesh", "missing required table [mesh] (a 'file' or a 'generator')");
-  spec.mesh = parse_mesh(*mesh);
-  spec.material = parse_material(top);
-  if (auto f = top.table("tool_from_mesh")) spec.tool_from_mesh = parse_frame(*f);
+  spec.mesh = parse_mesh(*mesh, base_dir);
+  spec.material = parse_material(top, material);
+  if (tool_from_mesh) spec.tool_from_mesh = parse_frame(*tool_from_mesh);
   geometry::RigidTransform world_from_tool;
-  if (auto f = top.table("world_from_tool")) world_from_tool = parse_frame(*f);
+  if (world_from_tool_table) world_from_tool = parse_frame(*world_from_tool_table);
   Motion motion;
   std::optional<Eigen::Vector3d> travel_direction;
-  if (auto m = top.table("motion")) {
-    ParsedMotion p = parse_motion(*m, true);
-    motion = std::isinf(p.duration) ? p.motion : Motion::sequence({{p.motion, p.duration}}, m->where());
+  if (motion_table) {
+    ParsedMotion p = parse_motion(*motion_table, true);
+    motion = std::isinf(p.duration) ? p.motion : Motion::sequence({{p.motion, p.duration}}, motion_table->where());
     travel_direction = p.travel_direction;
   }
   spec.kinematics = Kinematics(motion, world_from_tool);
@@ -794,15 +539,23 @@ ToolSpec parse_tool_table(const toml::table& table, const std::string& source_na
   return spec;
 }
 
+}  // namespace
+
+ToolSpec parse_tool_table(const toml::table& table, const std::string& source_name, const fs::path& base_dir,
+                          const std::string& key_prefix) {
+  try {
+    return read_tool(Reader(table, source_name, key_prefix), source_name, base_dir);
+  } catch (const config::ConfigError& e) {
+    throw ToolError(e.what());
+  }
+}
+
 ToolSpec parse_tool_toml(std::string_view toml_text, const std::string& source_name, const fs::path& base_dir) {
   toml::table table;
   try {
-    table = toml::parse(toml_text, source_name);
-  } catch (const toml::parse_error& e) {
-    std::ostringstream s;
-    s << source_name << ":" << e.source().begin.line << ":" << e.source().begin.column
-      << ": TOML syntax error: " << e.description();
-    throw ToolError(s.str());
+    table = config::parse_toml(toml_text, source_name);
+  } catch (const config::ConfigError& e) {
+    throw ToolError(e.what());
   }
   return parse_tool_table(table, source_name, base_dir);
 }
