@@ -19,5 +19,5 @@ add_library(stalklab_lab
 add_library(stalklab::lab ALIAS stalklab_lab)
 target_link_libraries(stalklab_lab
   PUBLIC stalklab::dem stalklab::geometry stalklab::effectors Eigen3::Eigen NLopt::nlopt Boost::headers nlohmann_json::nlohmann_json
-  PRIVATE stalklab::options tomlplusplus::tomlplusplus)
+  PRIVATE stalklab::config stalklab::options tomlplusplus::tomlplusplus)
 target_compile_definitions(stalklab_lab PRIVATE STALKLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

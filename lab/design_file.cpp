@@ -10,40 +10,30 @@
 
 #include <toml++/toml.h>
 
+#include "config/reader.h"
 #include "effectors/tool_toml.h"
 #include "lab/stalk_params.h"
-#include "lab/toml_reader.h"
 
 namespace stalklab::lab {
 namespace fs = std::filesystem;
 
 namespace {
 
-using Reader = toml_reader::TableReader<DesignError>;
+using config::Reader;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// The sub-table `key` of `root` (nullptr when absent); anything else under that key is an error.
-const toml::table* sub_table(const toml::table& root, const char* key, const std::string& source) {
-  const toml::node* n = root.get(key);
-  if (!n) return nullptr;
-  if (!n->is_table()) {
-    std::string text = source + ":" + key + ": expected a table ([" + key + "])";
-    if (n->source().begin.line > 0) text += " (line " + std::to_string(n->source().begin.line) + ")";
-    throw DesignError(text);
-  }
-  return n->as_table();
+// A number in [lo, hi] (inclusive) when the key is given; scale converts the file's unit to SI.
+void bounded(const Reader& r, const char* key, double scale, double lo, double hi, const char* valid, double& out) {
+  if (const auto q = r.number(key, scale, valid)) out = r.within(*q, lo, hi, valid);
 }
 
-void read_stalk(const toml::table* t, const std::string& source, const fs::path& base_dir, Design& d) {
+void read_stalk(const std::optional<Reader>& t, const std::string& source, const fs::path& base_dir, Design& d) {
   StalkParameters params;
   bool feedback = true;
   if (t) {
-    const Reader r(*t, source, "stalk");
-    r.only({"file", "torque_feedback", "diameter_mm", "length_mm", "particle_radius_mm", "packing", "seed",
-            "radius_spread", "solid_fraction"});
-    std::string file;
-    r.text("file", file);
-    r.boolean("torque_feedback", feedback);
+    const Reader& r = *t;
+    const std::string file = r.string("file").value_or("");
+    feedback = r.boolean("torque_feedback").value_or(feedback);
     if (file.empty()) {
       params = default_stalk_parameters();
     } else {
@@ -52,27 +42,18 @@ void read_stalk(const toml::table* t, const std::string& source, const fs::path&
       if (!fs::exists(p)) r.fail("file", "no such file '" + p.string() + "'");
       params = load_stalk_toml(p);
     }
-    // The geometry keys are those of the parameter file's [stalk] table: its reader checks them.
-    toml::table overrides;
-    for (auto&& [k, v] : *t)
-      if (k.str() != "file" && k.str() != "torque_feedback") overrides.insert(k, v);
-    if (!overrides.empty()) {
-      toml::table wrap;
-      wrap.insert("stalk", overrides);
-      std::ostringstream text;
-      text << wrap;
+    // The geometry keys are those of the parameter file's [stalk] table, read by the same code over the file's
+    // values.
+    const bool overrides = read_stalk_table(r, params.spec);
+    r.finish();
+    if (overrides) {
       try {
-        const std::string src = params.source;
-        const auto prov = params.provenance;
-        params = parse_stalk_toml(text.str(), source, params);
-        params.source = src + " (" + source + " [stalk] overrides)";
-        params.provenance = prov;
-      } catch (const StalkParamsError& e) {
-        std::string msg = e.what();
-        // parse_stalk_toml's line numbers are those of the re-serialised table, not of the design file.
-        if (const auto at = msg.rfind(" (line "); at != std::string::npos) msg.erase(at);
-        throw DesignError(msg);
+        params.spec.validate();
+        if (params.bond_feedback_off) params.bond_feedback_off->validate();
+      } catch (const std::invalid_argument& e) {
+        throw DesignError(source + ": " + e.what());
       }
+      params.source += " (" + source + " [stalk] overrides)";
     }
   } else {
     params = default_stalk_parameters();
@@ -89,62 +70,55 @@ void read_stalk(const toml::table* t, const std::string& source, const fs::path&
   }
 }
 
-void read_scenario(const toml::table* t, const std::string& source, PickingSpec& s) {
-  if (!t) return;
-  const Reader r(*t, source, "scenario");
-  r.only({"gravity", "vine_hold_mm", "max_time_ms", "settle_ms", "observe_after_severance_ms", "local_damping",
-          "dt_s", "curve_points"});
-  r.bounded("gravity", 1.0, 0.0, 1000.0, "0 to 1000 m/s^2", s.gravity);
-  r.bounded("vine_hold_mm", 1e-3, 1e-6, 0.5 * s.stalk.length, "> 0 mm, below half the stalk length", s.vine_hold_length);
-  r.bounded("max_time_ms", 1e-3, 1e-6, 10.0, "> 0 ms, at most 10 s", s.max_time);
-  r.bounded("settle_ms", 1e-3, 0.0, 10.0, "0 ms to 10 s (below max_time_ms)", s.settle_time);
-  r.bounded("observe_after_severance_ms", 1e-3, 0.0, 10.0, "0 ms to 10 s", s.observe_after_severance);
-  r.bounded("local_damping", 1.0, 0.0, 0.99, "0 to 0.99", s.local_damping);
-  r.bounded("dt_s", 1.0, 0.0, 1e-3, "0 (automatic) to 1e-3 s", s.dt);
+void read_scenario(const Reader& r, PickingSpec& s) {
+  bounded(r, "gravity", 1.0, 0.0, 1000.0, "0 to 1000 m/s^2", s.gravity);
+  bounded(r, "vine_hold_mm", 1e-3, 1e-6, 0.5 * s.stalk.length, "> 0 mm, below half the stalk length", s.vine_hold_length);
+  bounded(r, "max_time_ms", 1e-3, 1e-6, 10.0, "> 0 ms, at most 10 s", s.max_time);
+  bounded(r, "settle_ms", 1e-3, 0.0, 10.0, "0 ms to 10 s (below max_time_ms)", s.settle_time);
+  bounded(r, "observe_after_severance_ms", 1e-3, 0.0, 10.0, "0 ms to 10 s", s.observe_after_severance);
+  bounded(r, "local_damping", 1.0, 0.0, 0.99, "0 to 0.99", s.local_damping);
+  bounded(r, "dt_s", 1.0, 0.0, 1e-3, "0 (automatic) to 1e-3 s", s.dt);
   double points = s.curve_points;
-  r.bounded("curve_points", 1.0, 10.0, 1e6, "10 to 1e6", points);
+  bounded(r, "curve_points", 1.0, 10.0, 1e6, "10 to 1e6", points);
   s.curve_points = static_cast<int>(points);
+  r.finish();
 }
 
-void read_fruit(const toml::table* t, const std::string& source, PickingSpec& s) {
-  if (!t) return;
-  const Reader r(*t, source, "fruit");
-  r.only({"enabled", "mass_g", "semi_axes_mm", "attach_mm", "attach_stiffness_N_per_m", "substep_us", "friction",
-          "contact_stiffness_N_per_m"});
-  r.boolean("enabled", s.with_fruit);
-  r.bounded("mass_g", 1e-3, 1e-6, 10.0, "> 0 g, at most 10 kg", s.fruit.mass);
-  r.vector3("semi_axes_mm", 1e-3, true, s.fruit.semi_axes);
+void read_fruit(const Reader& r, PickingSpec& s) {
+  if (const auto enabled = r.boolean("enabled")) s.with_fruit = *enabled;
+  bounded(r, "mass_g", 1e-3, 1e-6, 10.0, "> 0 g, at most 10 kg", s.fruit.mass);
+  if (const auto v = r.vector3("semi_axes_mm", 1e-3)) s.fruit.semi_axes = v->si;
+  bounded(r, "attach_mm", 1e-3, 1e-6, 0.5 * s.stalk.length, "> 0 mm, below half the stalk length", s.fruit_attach_length);
+  bounded(r, "attach_stiffness_N_per_m", 1.0, 0.0, 1e12, "0 (from the bond) to 1e12 N/m", s.fruit.attach_stiffness);
+  bounded(r, "substep_us", 1e-6, 1e-9, 1e-3, "> 0 us, at most 1000 us", s.fruit.substep);
+  bounded(r, "friction", 1.0, 0.0, 10.0, "0 to 10", s.fruit.friction);
+  bounded(r, "contact_stiffness_N_per_m", 1.0, 0.0, 1e9, "0 (rigid) to 1e9 N/m", s.fruit.contact_stiffness);
+  r.finish();
   if (s.fruit.semi_axes.minCoeff() <= 0.0) r.fail("semi_axes_mm", "every semi-axis must be > 0");
-  r.bounded("attach_mm", 1e-3, 1e-6, 0.5 * s.stalk.length, "> 0 mm, below half the stalk length", s.fruit_attach_length);
-  r.bounded("attach_stiffness_N_per_m", 1.0, 0.0, 1e12, "0 (from the bond) to 1e12 N/m", s.fruit.attach_stiffness);
-  r.bounded("substep_us", 1e-6, 1e-9, 1e-3, "> 0 us, at most 1000 us", s.fruit.substep);
-  r.bounded("friction", 1.0, 0.0, 10.0, "0 to 10", s.fruit.friction);
-  r.bounded("contact_stiffness_N_per_m", 1.0, 0.0, 1e9, "0 (rigid) to 1e9 N/m", s.fruit.contact_stiffness);
 }
 
-void read_gripper(const toml::table* t, const std::string& source, PickingSpec& s) {
-  if (!t) return;
-  const Reader r(*t, source, "gripper");
-  r.only({"centre_mm", "closing_axis", "pad_mm", "opening_mm", "close_speed_mm_per_s", "force_N", "delay_ms",
-          "release_ms", "grips_fruit", "drive", "material", "stalk_contact"});
+void read_gripper(const Reader& r, const std::string& source, PickingSpec& s) {
   effectors::GripperSpec g;
   g.name = "gripper";
-  r.vector3("centre_mm", 1e-3, false, g.centre);
-  r.vector3("closing_axis", 1.0, true, g.closing_axis);
+  if (const auto v = r.vector3("centre_mm", 1e-3)) g.centre = v->si;
+  if (const auto v = r.vector3("closing_axis")) {
+    if (v->si.norm() == 0.0) r.fail("closing_axis", "expected a non-zero vector (it is normalised)");
+    g.closing_axis = v->si;
+  }
   g.closing_axis.normalize();
-  r.vector3("pad_mm", 1e-3, true, g.pad_size);
-  if (g.pad_size.minCoeff() <= 0.0) r.fail("pad_mm", "every pad dimension must be > 0");
-  r.bounded("opening_mm", 1e-3, 1e-6, 1.0, "> 0 mm", g.opening);
-  r.bounded("close_speed_mm_per_s", 1e-3, 1e-6, 100.0, "> 0 mm/s, at most 100 m/s", g.close_speed);
-  r.bounded("force_N", 1.0, 1e-6, 1e4, "> 0 N", g.force_limit);
-  r.bounded("delay_ms", 1e-3, 0.0, 10.0, "0 ms to 10 s", g.delay);
-  r.bounded("release_ms", 1e-3, 0.0, kInf, ">= 0 ms (inf: never)", g.release_time);
-  r.boolean("grips_fruit", s.gripper_grips_fruit);
-  std::string drive = "independent";
-  r.string("drive", {"independent", "mirrored"}, drive);
+  if (const auto v = r.vector3("pad_mm", 1e-3)) g.pad_size = v->si;
+  bounded(r, "opening_mm", 1e-3, 1e-6, 1.0, "> 0 mm", g.opening);
+  bounded(r, "close_speed_mm_per_s", 1e-3, 1e-6, 100.0, "> 0 mm/s, at most 100 m/s", g.close_speed);
+  bounded(r, "force_N", 1.0, 1e-6, 1e4, "> 0 N", g.force_limit);
+  bounded(r, "delay_ms", 1e-3, 0.0, 10.0, "0 ms to 10 s", g.delay);
+  bounded(r, "release_ms", 1e-3, 0.0, kInf, ">= 0 ms (inf: never)", g.release_time);
+  if (const auto grips = r.boolean("grips_fruit")) s.gripper_grips_fruit = *grips;
+  const std::string drive = r.string("drive", {"independent", "mirrored"}).value_or("independent");
   g.drive = drive == "mirrored" ? effectors::FingerDrive::kMirrored : effectors::FingerDrive::kIndependent;
-  std::string preset = "rubber";
-  r.text("material", preset);
+  const std::string preset = r.string("material").value_or("rubber");
+  const std::optional<Reader> rc = r.table("stalk_contact");
+  r.finish();
+  if (g.pad_size.minCoeff() <= 0.0) r.fail("pad_mm", "every pad dimension must be > 0");
   try {
     g.material = effectors::tool_material_preset(preset);
   } catch (const std::exception& e) {
@@ -152,12 +126,11 @@ void read_gripper(const toml::table* t, const std::string& source, PickingSpec& 
   }
   dem::InteractionProperties contact{0.3, 0.8, 0.05, dem::RollingModel::kEdemStandard};
   if (g.material.stalk_contact) contact = *g.material.stalk_contact;
-  if (const toml::table* c = sub_table(*t, "stalk_contact", source + ":gripper")) {
-    const Reader rc(*c, source, "gripper.stalk_contact");
-    rc.only({"restitution", "static_friction", "rolling_friction"});
-    rc.bounded("restitution", 1.0, 0.0, 1.0, "0 to 1", contact.restitution);
-    rc.bounded("static_friction", 1.0, 0.0, 10.0, "0 to 10", contact.static_friction);
-    rc.bounded("rolling_friction", 1.0, 0.0, 10.0, "0 to 10", contact.rolling_friction);
+  if (rc) {
+    bounded(*rc, "restitution", 1.0, 0.0, 1.0, "0 to 1", contact.restitution);
+    bounded(*rc, "static_friction", 1.0, 0.0, 10.0, "0 to 10", contact.static_friction);
+    bounded(*rc, "rolling_friction", 1.0, 0.0, 10.0, "0 to 10", contact.rolling_friction);
+    rc->finish();
   }
   g.material.stalk_contact = contact;
   try {
@@ -168,39 +141,28 @@ void read_gripper(const toml::table* t, const std::string& source, PickingSpec& 
   s.gripper = g;
 }
 
-}  // namespace
-
-Design parse_design_toml(std::string_view text, const std::string& source_name, const fs::path& base_dir) {
-  toml::table root;
-  try {
-    root = toml::parse(text, source_name);
-  } catch (const toml::parse_error& e) {
-    throw DesignError(source_name + ":" + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
-  }
-  for (auto&& [k, n] : root) {
-    const std::string key(k.str());
-    static const std::vector<std::string> valid = {"design", "stalk", "scenario", "fruit", "gripper", "tools"};
-    if (std::find(valid.begin(), valid.end(), key) == valid.end()) {
-      std::string msg = source_name + ":" + key + ": unknown key '" + key + "' (valid: " + toml_reader::join_keys(valid) + ")";
-      if (n.source().begin.line > 0) msg += " (line " + std::to_string(n.source().begin.line) + ")";
-      throw DesignError(msg);
-    }
-  }
+Design read_design(const Reader& top, const fs::path& base_dir) {
+  const std::string& source_name = top.source();
+  const std::optional<Reader> design = top.table("design");
+  const std::optional<Reader> stalk = top.table("stalk");
+  const std::optional<Reader> scenario = top.table("scenario");
+  const std::optional<Reader> fruit = top.table("fruit");
+  const std::optional<Reader> gripper = top.table("gripper");
+  const toml::node* tools = top.node("tools");  // tool tables: effectors::parse_tool_table reads them
+  top.finish();
   Design d;
   d.spec.source = source_name;
   d.spec.name = fs::path(source_name).stem().string();
-  if (const toml::table* t = sub_table(root, "design", source_name)) {
-    const Reader r(*t, source_name, "design");
-    r.only({"name", "description"});
-    r.text("name", d.spec.name);
-    r.text("description", d.spec.description);
-    if (d.spec.name.empty()) r.fail("name", "must not be empty");
+  if (design) {
+    d.spec.name = design->string("name").value_or(d.spec.name);
+    d.spec.description = design->string("description").value_or(d.spec.description);
+    design->finish();
+    if (d.spec.name.empty()) design->fail("name", "must not be empty");
   }
-  read_stalk(sub_table(root, "stalk", source_name), source_name, base_dir, d);
-  read_scenario(sub_table(root, "scenario", source_name), source_name, d.spec);
-  read_fruit(sub_table(root, "fruit", source_name), source_name, d.spec);
-  read_gripper(sub_table(root, "gripper", source_name), source_name, d.spec);
-  const toml::node* tools = root.get("tools");
+  read_stalk(stalk, source_name, base_dir, d);
+  if (scenario) read_scenario(*scenario, d.spec);
+  if (fruit) read_fruit(*fruit, d.spec);
+  if (gripper) read_gripper(*gripper, source_name, d.spec);
   if (!tools || !tools->is_array_of_tables() || tools->as_array()->empty())
     throw DesignError(source_name + ":tools: expected one or more [[tools]] tables (a design needs a cutter)");
   const toml::array& arr = *tools->as_array();
@@ -220,6 +182,17 @@ Design parse_design_toml(std::string_view text, const std::string& source_name, 
     throw DesignError(source_name + ": " + e.what());
   }
   return d;
+}
+
+}  // namespace
+
+Design parse_design_toml(std::string_view text, const std::string& source_name, const fs::path& base_dir) {
+  try {
+    const toml::table root = config::parse_toml(text, source_name);
+    return read_design(Reader(root, source_name), base_dir);
+  } catch (const config::ConfigError& e) {
+    throw DesignError(e.what());
+  }
 }
 
 void apply_overrides(Design& d, const DesignOverrides& o) {

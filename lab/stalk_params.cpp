@@ -11,17 +11,28 @@
 
 #include <toml++/toml.h>
 
+#include "config/reader.h"
 #include "dem/constants.h"
-#include "lab/toml_reader.h"
 
 namespace stalklab::lab {
 namespace fs = std::filesystem;
 
 namespace {
 
-using toml_reader::NumberKey;
-using toml_reader::join_keys;
-using TableReader = toml_reader::TableReader<StalkParamsError>;
+using config::Reader;
+
+// A plain number key of the parameter file: its unit is in its name.
+struct NumberKey {
+  const char* key;
+  double scale;       // file value * scale = SI
+  const char* valid;  // for messages
+  double min_value;   // exclusive lower bound (SI)
+};
+
+// Sets `out` [SI] when the key is given; refuses a value at or below the key's bound.
+void read_number(const Reader& r, const NumberKey& k, double& out) {
+  if (const auto q = r.number(k.key, k.scale, k.valid)) out = r.above(*q, k.min_value, k.valid);
+}
 
 const NumberKey kBondKeys[] = {
     {"normal_stiffness_N_per_m3", 1.0, "> 0 N/m^3", 0.0},
@@ -31,12 +42,10 @@ const NumberKey kBondKeys[] = {
     {"radius_mm", 1e-3, "> 0 mm", 0.0},
 };
 
-void read_bond(const TableReader& r, dem::BondParams& b) {
-  std::vector<std::string> valid;
-  for (const NumberKey& k : kBondKeys) valid.emplace_back(k.key);
-  r.only(valid);
+void read_bond(const Reader& r, dem::BondParams& b) {
   double* fields[] = {&b.normal_stiffness, &b.shear_stiffness, &b.tensile_strength, &b.shear_strength, &b.radius};
-  for (int i = 0; i < 5; ++i) r.number(kBondKeys[i], *fields[i]);
+  for (int i = 0; i < 5; ++i) read_number(r, kBondKeys[i], *fields[i]);
+  r.finish();
   if (b.shear_stiffness < 0.0) b.shear_stiffness = 0.0;
   b.radius_scale = 0.0;  // the file gives R_B in absolute terms
 }
@@ -78,91 +87,104 @@ dem::StalkSpec StalkParameters::for_feedback(bool torque_feedback) const {
   return s;
 }
 
-StalkParameters parse_stalk_toml(std::string_view text, const std::string& source_name, const StalkParameters& base) {
-  toml::table root;
-  try {
-    root = toml::parse(text, source_name);
-  } catch (const toml::parse_error& e) {
-    throw StalkParamsError(source_name + ":" + std::to_string(e.source().begin.line) + ": " +
-                           std::string(e.description()));
-  }
+bool read_stalk_table(const config::Reader& r, dem::StalkSpec& spec) {
+  const std::size_t first = r.looked_up().size();
+  read_number(r, {"diameter_mm", 1e-3, "> 0 mm", 0.0}, spec.diameter);
+  read_number(r, {"length_mm", 1e-3, "> 0 mm", 0.0}, spec.length);
+  read_number(r, {"particle_radius_mm", 1e-3, "> 0 mm", 0.0}, spec.particle_radius);
+  if (const auto packing = r.string("packing", {"fcc", "random"}))
+    spec.packing = *packing == "fcc" ? dem::Packing::kFcc : dem::Packing::kRandomDense;
+  if (const auto seed = r.integer("seed", 0)) spec.seed = static_cast<std::uint64_t>(*seed);
+  read_number(r, {"radius_spread", 1.0, "0 <= spread < 0.5", -1e-300}, spec.radius_spread);
+  read_number(r, {"solid_fraction", 1.0, "0.2 < phi <= 0.64", 0.2}, spec.solid_fraction);
+  if (spec.radius_spread < 0.0) spec.radius_spread = 0.0;
+  const std::vector<std::string>& keys = r.looked_up();
+  return std::any_of(keys.begin() + static_cast<std::ptrdiff_t>(first), keys.end(),
+                     [&](const std::string& k) { return r.has(k); });
+}
+
+namespace {
+
+StalkParameters read_stalk_file(const Reader& top, const StalkParameters& base) {
   StalkParameters p = base;
-  p.source = source_name;
+  p.source = top.source();
   p.provenance.clear();
-  TableReader top(root, source_name, "(top level)");
-  top.only({"stalk", "fine_zone", "bond", "rind", "axial", "bond_feedback_off", "calibration"});
-  auto table = [&](const char* key) -> const toml::table* {
-    const toml::node* n = root.get(key);
-    if (n && !n->is_table()) top.fail(key, "expected a table [" + std::string(key) + "]");
-    return n ? n->as_table() : nullptr;
-  };
-  if (const toml::table* t = table("stalk")) {
-    TableReader r(*t, source_name, "stalk");
-    r.only({"diameter_mm", "length_mm", "particle_radius_mm", "packing", "seed", "radius_spread", "solid_fraction"});
-    r.number({"diameter_mm", 1e-3, "> 0 mm", 0.0}, p.spec.diameter);
-    r.number({"length_mm", 1e-3, "> 0 mm", 0.0}, p.spec.length);
-    r.number({"particle_radius_mm", 1e-3, "> 0 mm", 0.0}, p.spec.particle_radius);
-    std::string packing = p.spec.packing == dem::Packing::kFcc ? "fcc" : "random";
-    r.string("packing", {"fcc", "random"}, packing);
-    p.spec.packing = packing == "fcc" ? dem::Packing::kFcc : dem::Packing::kRandomDense;
-    r.integer("seed", p.spec.seed);
-    r.number({"radius_spread", 1.0, "0 <= spread < 0.5", -1e-300}, p.spec.radius_spread);
-    r.number({"solid_fraction", 1.0, "0.2 < phi <= 0.64", 0.2}, p.spec.solid_fraction);
-    if (p.spec.radius_spread < 0.0) p.spec.radius_spread = 0.0;
+  const std::optional<Reader> stalk = top.table("stalk");
+  const std::optional<Reader> fine_zone = top.table("fine_zone");
+  const std::optional<Reader> bond = top.table("bond");
+  const std::optional<Reader> rind = top.table("rind");
+  const std::optional<Reader> axial = top.table("axial");
+  const std::optional<Reader> bond_feedback_off = top.table("bond_feedback_off");
+  const std::optional<Reader> calibration = top.table("calibration");
+  top.finish();
+  if (stalk) {
+    (void)read_stalk_table(*stalk, p.spec);
+    stalk->finish();
   }
-  if (const toml::table* t = table("fine_zone")) {
-    TableReader r(*t, source_name, "fine_zone");
-    r.only({"particle_radius_mm", "width_mm", "transition_mm", "centre_mm", "mass_scaling"});
-    r.number({"particle_radius_mm", 1e-3, "> 0 mm, below [stalk] particle_radius_mm", 0.0}, p.spec.fine_radius);
-    r.number({"width_mm", 1e-3, "> 0 mm", 0.0}, p.spec.fine_width);
-    r.number({"transition_mm", 1e-3, ">= 0 mm (0: a sharp change)", -1e-300}, p.spec.fine_transition);
-    r.number({"centre_mm", 1e-3, ">= 0 mm (default: mid-length)", -1e-300}, p.spec.fine_centre);
-    r.number({"mass_scaling", 1.0, "0 (none) to 1 (the zone's time step equals the coarse body's)", -1e-300},
-             p.spec.fine_mass_scaling);
+  if (const std::optional<Reader>& r = fine_zone) {
+    read_number(*r, {"particle_radius_mm", 1e-3, "> 0 mm, below [stalk] particle_radius_mm", 0.0}, p.spec.fine_radius);
+    read_number(*r, {"width_mm", 1e-3, "> 0 mm", 0.0}, p.spec.fine_width);
+    read_number(*r, {"transition_mm", 1e-3, ">= 0 mm (0: a sharp change)", -1e-300}, p.spec.fine_transition);
+    read_number(*r, {"centre_mm", 1e-3, ">= 0 mm (default: mid-length)", -1e-300}, p.spec.fine_centre);
+    read_number(*r, {"mass_scaling", 1.0, "0 (none) to 1 (the zone's time step equals the coarse body's)", -1e-300},
+                p.spec.fine_mass_scaling);
+    r->finish();
     if (p.spec.fine_mass_scaling > 1.0)
-      r.fail("mass_scaling", "must lie in [0, 1] (1: the zone's time step equals the coarse body's)");
+      r->fail("mass_scaling", "must lie in [0, 1] (1: the zone's time step equals the coarse body's)");
     if (!(p.spec.fine_radius < p.spec.particle_radius))
-      r.fail("particle_radius_mm", "must be below [stalk] particle_radius_mm = " + full(p.spec.particle_radius * 1e3));
+      r->fail("particle_radius_mm", "must be below [stalk] particle_radius_mm = " + full(p.spec.particle_radius * 1e3));
     if (p.spec.packing != dem::Packing::kRandomDense)
-      r.fail("particle_radius_mm", "a fine zone needs [stalk] packing = \"random\"");
+      r->fail("particle_radius_mm", "a fine zone needs [stalk] packing = \"random\"");
     if (!(p.spec.fine_width + 2.0 * p.spec.fine_transition <= p.spec.length))
-      r.fail("width_mm", "width_mm + 2 transition_mm must not exceed [stalk] length_mm = " + full(p.spec.length * 1e3));
+      r->fail("width_mm", "width_mm + 2 transition_mm must not exceed [stalk] length_mm = " + full(p.spec.length * 1e3));
     if (p.spec.fine_centre > p.spec.length)
-      r.fail("centre_mm", "must lie within the stalk, 0 to [stalk] length_mm = " + full(p.spec.length * 1e3));
+      r->fail("centre_mm", "must lie within the stalk, 0 to [stalk] length_mm = " + full(p.spec.length * 1e3));
   }
-  if (const toml::table* t = table("bond")) read_bond(TableReader(*t, source_name, "bond"), p.spec.bond);
-  if (const toml::table* t = table("rind")) {
-    TableReader r(*t, source_name, "rind");
-    r.only({"thickness_mm", "stiffness_factor", "strength_factor"});
-    r.number({"thickness_mm", 1e-3, ">= 0 mm", -1e-300}, p.spec.rind_thickness);
-    r.number({"stiffness_factor", 1.0, "0 < factor < 1000", 0.0}, p.spec.rind_stiffness_factor);
-    r.number({"strength_factor", 1.0, "0 < factor < 1000", 0.0}, p.spec.rind_strength_factor);
+  if (bond) read_bond(*bond, p.spec.bond);
+  if (const std::optional<Reader>& r = rind) {
+    read_number(*r, {"thickness_mm", 1e-3, ">= 0 mm", -1e-300}, p.spec.rind_thickness);
+    read_number(*r, {"stiffness_factor", 1.0, "0 < factor < 1000", 0.0}, p.spec.rind_stiffness_factor);
+    read_number(*r, {"strength_factor", 1.0, "0 < factor < 1000", 0.0}, p.spec.rind_strength_factor);
+    r->finish();
     if (p.spec.rind_thickness < 0.0) p.spec.rind_thickness = 0.0;
   }
-  if (const toml::table* t = table("axial")) {
-    TableReader r(*t, source_name, "axial");
-    r.only({"angle_deg", "normal_stiffness_factor", "tensile_strength_factor"});
+  if (const std::optional<Reader>& r = axial) {
     double deg = p.spec.axial_bond_angle * 180.0 / dem::kPi;
-    r.number({"angle_deg", 1.0, "0 (none) or 0 < angle < 90 deg", -1e-300}, deg);
-    if (!(deg < 90.0)) r.fail("angle_deg", "out of range (valid: 0 (none) or 0 < angle < 90 deg)");
+    read_number(*r, {"angle_deg", 1.0, "0 (none) or 0 < angle < 90 deg", -1e-300}, deg);
+    read_number(*r, {"normal_stiffness_factor", 1.0, "0 < factor < 1000", 0.0}, p.spec.axial_normal_stiffness_factor);
+    read_number(*r, {"tensile_strength_factor", 1.0, "0 < factor < 1000", 0.0}, p.spec.axial_tensile_strength_factor);
+    r->finish();
+    if (!(deg < 90.0)) r->fail("angle_deg", "out of range (valid: 0 (none) or 0 < angle < 90 deg)");
     p.spec.axial_bond_angle = std::max(0.0, deg) * dem::kPi / 180.0;
-    r.number({"normal_stiffness_factor", 1.0, "0 < factor < 1000", 0.0}, p.spec.axial_normal_stiffness_factor);
-    r.number({"tensile_strength_factor", 1.0, "0 < factor < 1000", 0.0}, p.spec.axial_tensile_strength_factor);
   }
-  if (const toml::table* t = table("bond_feedback_off")) {
+  if (bond_feedback_off) {
     dem::BondParams off = p.spec.bond;
-    read_bond(TableReader(*t, source_name, "bond_feedback_off"), off);
+    read_bond(*bond_feedback_off, off);
     p.bond_feedback_off = off;
   }
-  if (const toml::table* t = table("calibration")) {
-    for (auto&& [k, n] : *t) {
+  if (calibration) {
+    // Free-form provenance: every key is taken as text.
+    for (const auto& [key, n] : calibration->entries()) {
       std::ostringstream os;
-      if (n.is_string()) os << *n.value<std::string>();
-      else if (n.is_number()) os << *n.value<double>();
-      else if (n.is_boolean()) os << (*n.value<bool>() ? "true" : "false");
+      if (n->is_string()) os << *n->value<std::string>();
+      else if (n->is_number()) os << *n->value<double>();
+      else if (n->is_boolean()) os << (*n->value<bool>() ? "true" : "false");
       else continue;
-      p.provenance[std::string(k.str())] = os.str();
+      p.provenance[key] = os.str();
     }
+  }
+  return p;
+}
+
+}  // namespace
+
+StalkParameters parse_stalk_toml(std::string_view text, const std::string& source_name, const StalkParameters& base) {
+  StalkParameters p;
+  try {
+    const toml::table root = config::parse_toml(text, source_name);
+    p = read_stalk_file(Reader(root, source_name), base);
+  } catch (const config::ConfigError& e) {
+    throw StalkParamsError(e.what());
   }
   try {
     p.spec.validate();

@@ -50,6 +50,10 @@
 
 #include "dem/stalk_builder.h"
 
+namespace stalklab::config {
+class Reader;
+}
+
 namespace stalklab::lab {
 
 class StalkParamsError : public std::runtime_error {
@@ -70,6 +74,10 @@ struct StalkParameters {
 StalkParameters parse_stalk_toml(std::string_view text, const std::string& source_name,
                                  const StalkParameters& base = {});
 StalkParameters load_stalk_toml(const std::filesystem::path& path, const StalkParameters& base = {});
+// Reads the keys of a [stalk] table (geometry and packing, above) over `spec`, for the parameter file and for a
+// design file's [stalk] table; the caller finishes the reader. Returns whether any of the keys was given. Throws
+// config::ConfigError.
+bool read_stalk_table(const config::Reader& r, dem::StalkSpec& spec);
 // The file text for a parameter set (full precision; [calibration] from `provenance`).
 std::string to_stalk_toml(const StalkParameters& params, const std::string& header_comment);
 
