@@ -1,7 +1,7 @@
 # Process pool and atomic file output: shared by the commands and tested on their own (tests/apps).
 add_library(stalklab_runner process_pool.cpp output.cpp sweep.cpp compare.cpp)
 add_library(stalklab::runner ALIAS stalklab_runner)
-target_link_libraries(stalklab_runner PUBLIC stalklab::lab PRIVATE stalklab::options tomlplusplus::tomlplusplus
+target_link_libraries(stalklab_runner PUBLIC stalklab::lab PRIVATE stalklab::config stalklab::options tomlplusplus::tomlplusplus
                       nlohmann_json::nlohmann_json)
 
 add_executable(stalklab main.cpp cmd_bend.cpp cmd_shear.cpp cmd_bench.cpp protocol_output.cpp cmd_mesh.cpp cmd_crosscheck.cpp

@@ -12,6 +12,7 @@
 
 #include "apps/output.h"
 #include "apps/process_pool.h"
+#include "config/reader.h"
 #include "lab/doe.h"
 
 namespace stalklab::app {
@@ -24,13 +25,8 @@ class SweepError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-std::string line_of(const toml::node* n) {
-  return n && n->source().begin.line > 0 ? " (line " + std::to_string(n->source().begin.line) + ")" : "";
-}
-
-[[noreturn]] void fail(const std::string& source, const std::string& key, const std::string& msg, const toml::node* n) {
-  throw SweepError(source + ":" + key + ": " + msg + line_of(n));
-}
+using config::Reader;
+using ValidOptions = std::map<std::string, std::set<std::string>>;
 
 std::string num(double v) { return format_number(v); }
 
@@ -40,34 +36,119 @@ std::string option_of(const std::string& key) {
   return o;
 }
 
-std::string value_text(const toml::node& n, const std::string& source, const std::string& key) {
+// An option's value as the command line gets it.
+std::string value_text(const Reader& r, const std::string& key, const toml::node& n) {
   if (n.is_string()) return *n.value<std::string>();
   if (n.is_integer()) return std::to_string(*n.value<std::int64_t>());
   if (n.is_floating_point()) return num(*n.value<double>());
   if (n.is_boolean()) return *n.value<bool>() ? "true" : "false";
-  fail(source, key, "expected a string, number or boolean", &n);
+  r.fail(key, "expected a string, number or boolean");
 }
 
-void check_option(const std::string& source, const std::string& key, const std::string& protocol,
-                  const std::map<std::string, std::set<std::string>>& valid, const toml::node* n) {
+// `key` of table `r` must name an option of `stalklab PROTOCOL` (unchecked when `valid` is empty).
+void check_option(const Reader& r, const std::string& key, const std::string& protocol, const ValidOptions& valid) {
   if (valid.empty()) return;
   const auto it = valid.find(protocol);
   if (it == valid.end()) return;
-  const std::string opt = option_of(key.substr(key.find_last_of('.') + 1));
+  const std::string opt = option_of(key);
   static const std::set<std::string> reserved = {"out", "threads", "seed"};
-  if (reserved.count(opt)) fail(source, key, "'" + opt + "' is set by the sweep itself (out, threads, seed)", n);
+  if (reserved.count(opt)) r.fail(key, "'" + opt + "' is set by the sweep itself (out, threads, seed)");
   if (it->second.count(opt)) return;
   std::string list;
   for (const std::string& v : it->second)
     if (!reserved.count(v)) list += (list.empty() ? "" : ", ") + v;
-  fail(source, key, "'" + opt + "' is not an option of `stalklab " + protocol + "` (valid: " + list + ")", n);
+  r.fail(key, "'" + opt + "' is not an option of `stalklab " + protocol + "` (valid: " + list + ")");
 }
 
-double as_number(const toml::node& n, const std::string& source, const std::string& key) {
-  if (!n.is_number()) fail(source, key, "expected a number", &n);
+double as_number(const Reader& r, const std::string& key, const toml::node& n) {
+  if (!n.is_number()) r.fail(key, "expected a number");
   const double v = *n.value<double>();
-  if (!std::isfinite(v)) fail(source, key, "must be finite", &n);
+  if (!std::isfinite(v)) r.fail(key, "must be finite");
   return v;
+}
+
+// An option table (fixed, a stalk variant): option -> value text, in file order.
+std::vector<std::pair<std::string, std::string>> read_options(const Reader& r, const std::string& protocol,
+                                                              const ValidOptions& valid) {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const auto& [k, n] : r.entries()) {
+    check_option(r, k, protocol, valid);
+    out.emplace_back(k, value_text(r, k, *n));
+  }
+  return out;
+}
+
+SweepSpec read_sweep(const Reader& top, const ValidOptions& valid) {
+  SweepSpec s;
+  s.source = top.source();
+  s.name = top.string("name").value_or(s.name);
+  const std::optional<std::string> protocol = top.string("protocol");
+  const std::optional<std::int64_t> repeats = top.integer("repeats", 1, 1000);
+  const toml::node* metrics = top.node("metrics");
+  const std::optional<Reader> fixed = top.table("fixed");
+  const std::optional<Reader> grid = top.table("grid");
+  const std::optional<Reader> lhs = top.table("lhs");
+  const std::optional<Reader> variants = top.table("stalk_variants");
+  top.finish();
+  if (protocol) s.protocol = *protocol;
+  if (!valid.empty() && !valid.count(s.protocol)) {
+    std::string list;
+    for (const auto& [p, _] : valid) list += (list.empty() ? "" : ", ") + p;
+    top.fail("protocol", "'" + s.protocol + "' is not a sweepable protocol (valid: " + list + ")");
+  }
+  if (repeats) s.repeats = static_cast<int>(*repeats);
+  if (metrics) {
+    const toml::array* a = metrics->as_array();
+    if (!a || a->empty()) top.fail("metrics", "expected a non-empty array of summary.json keys");
+    for (const toml::node& e : *a) {
+      if (!e.is_string()) top.fail("metrics", "every element must be a string (a summary.json key)");
+      s.metrics.push_back(*e.value<std::string>());
+    }
+  } else {
+    s.metrics = {"F_max_N"};
+  }
+  if (fixed) s.fixed = read_options(*fixed, s.protocol, valid);
+  if (grid) {
+    for (const auto& [k, n] : grid->entries()) {
+      check_option(*grid, k, s.protocol, valid);
+      const toml::array* a = n->as_array();
+      if (!a || a->empty()) grid->fail(k, "expected a non-empty array of numbers");
+      std::vector<double> v;
+      for (const toml::node& e : *a) v.push_back(as_number(*grid, k, e));
+      s.grid.emplace_back(k, v);
+    }
+  }
+  if (lhs) {
+    if (const auto points = lhs->integer("points", 1, 100000)) s.lhs_points = static_cast<int>(*points);
+    if (const auto seed = lhs->integer("seed", 0)) s.lhs_seed = static_cast<unsigned long long>(*seed);
+    for (const auto& [k, n] : lhs->entries()) {
+      if (k == "points" || k == "seed") continue;
+      check_option(*lhs, k, s.protocol, valid);
+      const toml::array* a = n->as_array();
+      if (!a || a->size() != 2) lhs->fail(k, "expected [low, high]");
+      const double lo = as_number(*lhs, k, *a->get(0)), hi = as_number(*lhs, k, *a->get(1));
+      if (!(lo < hi)) lhs->fail(k, "low must be below high");
+      s.lhs.emplace_back(k, std::make_pair(lo, hi));
+    }
+    if (s.lhs.empty()) lhs->fail("", "names no parameter range ([lhs] needs e.g. wedge_deg = [15, 45])");
+    if (s.lhs_points == 0) lhs->fail("points", "missing (the number of Latin-hypercube points)");
+  }
+  if (variants) {
+    for (const auto& [k, n] : variants->entries()) {
+      const std::optional<Reader> vt = n->is_table() ? variants->table(k) : std::nullopt;
+      if (!vt) variants->fail(k, "expected a table of options, e.g. { diameter_mm = 3.0 }");
+      s.variants.emplace_back(k, read_options(*vt, s.protocol, valid));
+    }
+  }
+  // a parameter given twice would make the runs ambiguous
+  std::set<std::string> seen;
+  auto once = [&](const std::string& k, const std::optional<Reader>& table) {
+    if (!seen.insert(option_of(k)).second) table->fail(k, "is set in more than one table");
+  };
+  for (const auto& [k, _] : s.fixed) once(k, fixed);
+  for (const auto& [k, _] : s.grid) once(k, grid);
+  for (const auto& [k, _] : s.lhs) once(k, lhs);
+  return s;
 }
 
 std::string csv_cell(const std::string& s) {
@@ -89,139 +170,11 @@ std::string json_cell(const nlohmann::json& v) {
   return v.dump();
 }
 
-// A table's entries in file order (toml++ iterates in key order).
-std::vector<std::pair<std::string, const toml::node*>> in_file_order(const toml::table& t) {
-  std::vector<std::pair<std::string, const toml::node*>> v;
-  for (auto&& [k, n] : t) v.emplace_back(std::string(k.str()), &n);
-  std::stable_sort(v.begin(), v.end(), [](const auto& a, const auto& b) {
-    const auto& x = a.second->source().begin;
-    const auto& y = b.second->source().begin;
-    return x.line != y.line ? x.line < y.line : x.column < y.column;
-  });
-  return v;
-}
-
 }  // namespace
 
-SweepSpec parse_sweep_toml(const std::string& text, const std::string& source,
-                           const std::map<std::string, std::set<std::string>>& valid) {
-  toml::table root;
-  try {
-    root = toml::parse(text, source);
-  } catch (const toml::parse_error& e) {
-    throw SweepError(source + ":" + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
-  }
-  SweepSpec s;
-  s.source = source;
-  static const std::set<std::string> top = {"name", "protocol", "repeats", "metrics", "fixed", "grid", "lhs", "stalk_variants"};
-  for (auto&& [k, n] : root) {
-    if (!top.count(std::string(k.str()))) {
-      fail(source, std::string(k.str()), "unknown key (valid: name, protocol, repeats, metrics, fixed, grid, lhs, "
-                                         "stalk_variants)", &n);
-    }
-  }
-  if (const toml::node* n = root.get("name")) {
-    if (!n->is_string()) fail(source, "name", "expected a string", n);
-    s.name = *n->value<std::string>();
-  }
-  if (const toml::node* n = root.get("protocol")) {
-    if (!n->is_string()) fail(source, "protocol", "expected a string (shear or bend)", n);
-    s.protocol = *n->value<std::string>();
-  }
-  if (!valid.empty() && !valid.count(s.protocol)) {
-    std::string list;
-    for (const auto& [p, _] : valid) list += (list.empty() ? "" : ", ") + p;
-    fail(source, "protocol", "'" + s.protocol + "' is not a sweepable protocol (valid: " + list + ")", root.get("protocol"));
-  }
-  if (const toml::node* n = root.get("repeats")) {
-    if (!n->is_integer() || *n->value<std::int64_t>() < 1 || *n->value<std::int64_t>() > 1000)
-      fail(source, "repeats", "expected an integer from 1 to 1000", n);
-    s.repeats = static_cast<int>(*n->value<std::int64_t>());
-  }
-  if (const toml::node* n = root.get("metrics")) {
-    const toml::array* a = n->as_array();
-    if (!a || a->empty()) fail(source, "metrics", "expected a non-empty array of summary.json keys", n);
-    for (const toml::node& e : *a) {
-      if (!e.is_string()) fail(source, "metrics", "every element must be a string (a summary.json key)", &e);
-      s.metrics.push_back(*e.value<std::string>());
-    }
-  } else {
-    s.metrics = {"F_max_N"};
-  }
-  auto table = [&](const char* key) -> const toml::table* {
-    const toml::node* n = root.get(key);
-    if (n && !n->is_table()) fail(source, key, "expected a table [" + std::string(key) + "]", n);
-    return n ? n->as_table() : nullptr;
-  };
-  if (const toml::table* t = table("fixed")) {
-    for (const auto& [k, np] : in_file_order(*t)) {
-      const toml::node& n = *np;
-      const std::string key = "fixed." + k;
-      check_option(source, key, s.protocol, valid, &n);
-      s.fixed.emplace_back(k, value_text(n, source, key));
-    }
-  }
-  if (const toml::table* t = table("grid")) {
-    for (const auto& [k, np] : in_file_order(*t)) {
-      const toml::node& n = *np;
-      const std::string key = "grid." + k;
-      check_option(source, key, s.protocol, valid, &n);
-      const toml::array* a = n.as_array();
-      if (!a || a->empty()) fail(source, key, "expected a non-empty array of numbers", &n);
-      std::vector<double> v;
-      for (const toml::node& e : *a) v.push_back(as_number(e, source, key));
-      s.grid.emplace_back(k, v);
-    }
-  }
-  if (const toml::table* t = table("lhs")) {
-    for (const auto& [name, np] : in_file_order(*t)) {
-      const toml::node& n = *np;
-      const std::string key = "lhs." + name;
-      if (name == "points") {
-        if (!n.is_integer() || *n.value<std::int64_t>() < 1 || *n.value<std::int64_t>() > 100000)
-          fail(source, key, "expected an integer from 1 to 100000", &n);
-        s.lhs_points = static_cast<int>(*n.value<std::int64_t>());
-        continue;
-      }
-      if (name == "seed") {
-        if (!n.is_integer() || *n.value<std::int64_t>() < 0) fail(source, key, "expected an integer >= 0", &n);
-        s.lhs_seed = static_cast<unsigned long long>(*n.value<std::int64_t>());
-        continue;
-      }
-      check_option(source, key, s.protocol, valid, &n);
-      const toml::array* a = n.as_array();
-      if (!a || a->size() != 2) fail(source, key, "expected [low, high]", &n);
-      const double lo = as_number(*a->get(0), source, key), hi = as_number(*a->get(1), source, key);
-      if (!(lo < hi)) fail(source, key, "low must be below high", &n);
-      s.lhs.emplace_back(name, std::make_pair(lo, hi));
-    }
-    if (s.lhs.empty()) fail(source, "lhs", "names no parameter range ([lhs] needs e.g. wedge_deg = [15, 45])", root.get("lhs"));
-    if (s.lhs_points == 0) fail(source, "lhs.points", "missing (the number of Latin-hypercube points)", root.get("lhs"));
-  }
-  if (const toml::table* t = table("stalk_variants")) {
-    for (const auto& [k, np] : in_file_order(*t)) {
-      const toml::node& n = *np;
-      const std::string key = "stalk_variants." + k;
-      const toml::table* vt = n.as_table();
-      if (!vt) fail(source, key, "expected a table of options, e.g. { diameter_mm = 3.0 }", &n);
-      std::vector<std::pair<std::string, std::string>> opts;
-      for (const auto& [ok, onp] : in_file_order(*vt)) {
-        const std::string okey = key + "." + ok;
-        check_option(source, okey, s.protocol, valid, onp);
-        opts.emplace_back(ok, value_text(*onp, source, okey));
-      }
-      s.variants.emplace_back(k, opts);
-    }
-  }
-  // a parameter given twice would make the runs ambiguous
-  std::set<std::string> seen;
-  auto once = [&](const std::string& k, const char* where) {
-    if (!seen.insert(option_of(k)).second) fail(source, std::string(where) + "." + k, "is set in more than one table", nullptr);
-  };
-  for (const auto& [k, _] : s.fixed) once(k, "fixed");
-  for (const auto& [k, _] : s.grid) once(k, "grid");
-  for (const auto& [k, _] : s.lhs) once(k, "lhs");
-  return s;
+SweepSpec parse_sweep_toml(const std::string& text, const std::string& source, const ValidOptions& valid) {
+  const toml::table root = config::parse_toml(text, source);
+  return read_sweep(Reader(root, source), valid);
 }
 
 SweepSpec load_sweep_toml(const fs::path& file, const std::map<std::string, std::set<std::string>>& valid) {
