@@ -126,19 +126,25 @@ std::optional<Quantity> Reader::number(const std::string& key, double scale, con
   return Quantity{raw * scale, raw, key, "", scale};
 }
 
-std::optional<Quantity> Reader::quantity(const std::string& base, const UnitFamily& family) const {
+std::optional<Reader::Spelling> Reader::spelling(const std::string& base, const UnitFamily& family) const {
   mark_quantity(base, family);
-  std::optional<Quantity> out;
+  std::optional<Spelling> out;
   for (const Unit& u : family) {
     const std::string key = base + u.suffix;
-    const toml::node* n = state_->table->get(key);
-    if (!n) continue;
+    if (!has(key)) continue;
     if (out) fail(key, "give one of '" + out->key + "' and '" + key + "', not both");
-    if (!n->is_number()) fail(key, "expected a number [" + std::string(u.label) + "], got " + type_name(*n));
-    const double raw = *n->value<double>();
-    out = Quantity{raw * u.factor, raw, key, u.label, u.factor};
+    out = Spelling{key, &u};
   }
   return out;
+}
+
+std::optional<Quantity> Reader::quantity(const std::string& base, const UnitFamily& family) const {
+  const std::optional<Spelling> at = spelling(base, family);
+  if (!at) return std::nullopt;
+  const toml::node& n = *state_->table->get(at->key);
+  if (!n.is_number()) fail(at->key, "expected a number [" + std::string(at->unit->label) + "], got " + type_name(n));
+  const double raw = *n.value<double>();
+  return Quantity{raw * at->unit->factor, raw, at->key, at->unit->label, at->unit->factor};
 }
 
 namespace {
@@ -163,17 +169,11 @@ Eigen::Vector3d three_numbers(const toml::node& n, double factor, const std::str
 }  // namespace
 
 std::optional<Vector3> Reader::vector_quantity(const std::string& base, const UnitFamily& family) const {
-  mark_quantity(base, family);
-  std::optional<Vector3> out;
-  for (const Unit& u : family) {
-    const std::string key = base + u.suffix;
-    const toml::node* n = state_->table->get(key);
-    if (!n) continue;
-    if (out) fail(key, "give one of '" + out->key + "' and '" + key + "', not both");
-    const auto fail_here = [&](const std::string& m) { fail(key, m); };
-    out = Vector3{three_numbers(*n, u.factor, "an array of 3 numbers [" + std::string(u.label) + "]", fail_here), key};
-  }
-  return out;
+  const std::optional<Spelling> at = spelling(base, family);
+  if (!at) return std::nullopt;
+  const auto fail_here = [&](const std::string& m) { fail(at->key, m); };
+  const std::string what = "an array of 3 numbers [" + std::string(at->unit->label) + "]";
+  return Vector3{three_numbers(*state_->table->get(at->key), at->unit->factor, what, fail_here), at->key};
 }
 
 std::optional<Vector3> Reader::vector3(const std::string& key, double scale) const {

@@ -150,7 +150,13 @@ class Reader {
 
  private:
   struct State;
+  struct Spelling {
+    std::string key;    // base + suffix
+    const Unit* unit;
+  };
   Reader(const toml::table& table, const Reader& parent, std::string path);
+  // Marks every spelling of `base`; the one the table gives (nullopt: none); two at once are refused.
+  std::optional<Spelling> spelling(const std::string& base, const UnitFamily& family) const;
   void mark(const std::string& key) const;
   void mark_quantity(const std::string& base, const UnitFamily& family) const;
 

@@ -24,6 +24,14 @@ std::string error_of(Fn&& fn) {
   return "";
 }
 
+// A file's top-level table and its reader; messages name it f.toml.
+struct File {
+  explicit File(const std::string& text) : table(parse_toml(text, "f.toml")), r(table, "f.toml") {}
+  File(const File&) = delete;  // r points into table
+  toml::table table;
+  Reader r;
+};
+
 void expect_parts(const std::string& message, const Strings& parts) {
   SCOPED_TRACE("message: " + message);
   ASSERT_FALSE(message.empty()) << "no error";
@@ -31,8 +39,8 @@ void expect_parts(const std::string& message, const Strings& parts) {
 }
 
 TEST(ConfigReader, UnknownKeyGetsSuggestionValidKeysAndLine) {
-  const toml::table t = parse_toml("speed_mm_per_s = 2\nwidht_mm = 3\n", "f.toml");
-  const Reader r(t, "f.toml");
+  const File f("speed_mm_per_s = 2\nwidht_mm = 3\n");
+  const Reader& r = f.r;
   ASSERT_TRUE(r.quantity("speed", kSpeed));
   EXPECT_FALSE(r.quantity("width", kLength));
   expect_parts(error_of([&] { r.finish(); }),
@@ -41,8 +49,8 @@ TEST(ConfigReader, UnknownKeyGetsSuggestionValidKeysAndLine) {
 }
 
 TEST(ConfigReader, FarOffKeyGetsNoSuggestionButTheUnitSpellings) {
-  const toml::table t = parse_toml("[mesh]\nedge_radius_inch = 0.01\nzzzzzz = 1\n", "f.toml");
-  const Reader mesh = *Reader(t, "f.toml").table("mesh");
+  const File f("[mesh]\nedge_radius_inch = 0.01\nzzzzzz = 1\n");
+  const Reader mesh = *f.r.table("mesh");
   (void)mesh.quantity("edge_radius", kLength);
   (void)mesh.quantity("zeta_angle", kAngle);
   const std::string m = error_of([&] { mesh.finish(); });
@@ -59,8 +67,8 @@ TEST(ConfigReader, FarOffKeyGetsNoSuggestionButTheUnitSpellings) {
 }
 
 TEST(ConfigReader, AKeyNeverReadIsReportedAndAReadOneIsNot) {
-  const toml::table t = parse_toml("name = \"a\"\ncount = 3\n", "f.toml");
-  const Reader r(t, "f.toml");
+  const File f("name = \"a\"\ncount = 3\n");
+  const Reader& r = f.r;
   EXPECT_EQ(r.string("name"), "a");
   expect_parts(error_of([&] { r.finish(); }), {"f.toml:count: unknown key 'count' (valid: name)", "(line 2)"});
   EXPECT_EQ(r.integer("count", 0), 3);
@@ -69,8 +77,8 @@ TEST(ConfigReader, AKeyNeverReadIsReportedAndAReadOneIsNot) {
 }
 
 TEST(ConfigReader, ValidKeysAreExactlyTheLookedUpKeysInOrder) {
-  const toml::table t = parse_toml("b = 1\n", "f.toml");
-  const Reader r(t, "f.toml");
+  const File f("b = 1\n");
+  const Reader& r = f.r;
   EXPECT_TRUE(r.has("b"));
   EXPECT_FALSE(r.has("never"));
   EXPECT_TRUE(r.looked_up().empty()) << "a presence test is not a read";
@@ -94,11 +102,10 @@ TEST(ConfigReader, ValidKeysAreExactlyTheLookedUpKeysInOrder) {
 }
 
 TEST(ConfigReader, WrongTypesNameTheKeyAndWhatWasExpected) {
-  const toml::table t = parse_toml(
+  const File f(
       "speed_mm_per_s = \"fast\"\nn = 2.5\nsub = 3\nmode = \"spin\"\nv_mm = [1, 2]\nw = [1, \"a\", 3]\nflag = 1\n"
-      "x = \"a\"\n",
-      "f.toml");
-  const Reader r(t, "f.toml");
+      "x = \"a\"\n");
+  const Reader& r = f.r;
   expect_parts(error_of([&] { (void)r.quantity("speed", kSpeed); }),
                {"f.toml:speed_mm_per_s: expected a number [mm/s], got string (line 1)"});
   expect_parts(error_of([&] { (void)r.integer("n", 1, 1000); }),
@@ -115,11 +122,10 @@ TEST(ConfigReader, WrongTypesNameTheKeyAndWhatWasExpected) {
 }
 
 TEST(ConfigReader, OutOfRangeValuesNameTheValidRange) {
-  const toml::table t = parse_toml(
+  const File f(
       "speed_mm_per_s = -2\ndelay = -1\nfactor = 0\nrepeats = 0\ngravity = 2000\naxis = [0, 0, 0]\nlength = 1\n"
-      "length_mm = 1\n",
-      "f.toml");
-  const Reader r(t, "f.toml");
+      "length_mm = 1\n");
+  const Reader& r = f.r;
   const Quantity speed = *r.quantity("speed", kSpeed);
   EXPECT_DOUBLE_EQ(speed.si, -2e-3);
   expect_parts(error_of([&] { (void)r.positive(speed); }),
@@ -143,7 +149,7 @@ TEST(ConfigReader, OutOfRangeValuesNameTheValidRange) {
 }
 
 TEST(ConfigReader, NestedTablesAndArraysOfTablesNameTheirPath) {
-  const toml::table t = parse_toml(R"(name = "tool"
+  const File f(R"(name = "tool"
 [motion]
 type = "keyframes"
 [[motion.keys]]
@@ -153,9 +159,8 @@ tme = 0.2
 [mesh]
 generator = "box"
 name = "misplaced"
-)",
-                                   "f.toml");
-  const Reader top(t, "f.toml");
+)");
+  const Reader& top = f.r;
   (void)top.string("name");
   const Reader motion = *top.table("motion");
   const std::optional<Reader> mesh = top.table("mesh");
@@ -182,8 +187,8 @@ name = "misplaced"
 }
 
 TEST(ConfigReader, EntriesComeInFileOrderAndCountAsRead) {
-  const toml::table t = parse_toml("zeta = 1\nalpha = 2\nmid = 3\n", "f.toml");
-  const Reader r(t, "f.toml");
+  const File f("zeta = 1\nalpha = 2\nmid = 3\n");
+  const Reader& r = f.r;
   Strings names;
   for (const auto& [k, n] : r.entries()) names.push_back(k);
   EXPECT_EQ(names, (Strings{"zeta", "alpha", "mid"}));
