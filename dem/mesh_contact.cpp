@@ -63,7 +63,10 @@ int Simulation::add_mesh_body(MeshBody body) {
   for (const auto& v : mr.def.bvh->mesh().vertices()) mr.reach = std::max(mr.reach, v.norm());
   if (mr.def.max_speed == 0.0)
     mr.def.max_speed = mr.motion.velocity.norm() + mr.motion.angular_velocity.norm() * mr.reach;
-  mr.slots.assign(static_cast<std::size_t>(model_->n_particles()) * kMaxMeshContactsPerParticle, MeshSlot{});
+  // A State from a checkpoint carries the body's contact history (sized at construction); a new body has none.
+  if (state_.mesh_history.size() == meshes_.size())
+    state_.mesh_history.emplace_back(static_cast<std::size_t>(model_->n_particles()) * kMaxMeshContactsPerParticle,
+                                     MeshContactHistory{});
   meshes_.push_back(std::move(mr));
   return n_mesh_bodies() - 1;
 }
@@ -88,7 +91,9 @@ void Simulation::mesh_triangle_forces(int k, std::vector<Vec3>& out) const {
     if (mr.contrib_tri[q] >= 0) out[mr.contrib_tri[q]] -= mr.contrib[q];
 }
 
-void Simulation::rebuild_mesh_lists(MeshRuntime& mr) {
+void Simulation::rebuild_mesh_lists(int k) {
+  MeshRuntime& mr = meshes_[k];
+  std::vector<MeshContactHistory>& history = state_.mesh_history[k];
   const Model& m = *model_;
   const int n = m.n_particles();
   const geometry::TriangleMesh& mesh = mr.def.bvh->mesh();
@@ -125,7 +130,7 @@ void Simulation::rebuild_mesh_lists(MeshRuntime& mr) {
       });
     }
     if (!near_box || tris.empty()) {
-      for (int s = 0; s < kMaxMeshContactsPerParticle; ++s) mr.slots[i * kMaxMeshContactsPerParticle + s] = MeshSlot{};
+      for (int s = 0; s < kMaxMeshContactsPerParticle; ++s) history[i * kMaxMeshContactsPerParticle + s] = {};
       continue;
     }
     mr.candidates.push_back(i);
@@ -139,7 +144,12 @@ void Simulation::rebuild_mesh_lists(MeshRuntime& mr) {
   mr.displacement = 0.0;
 }
 
-void Simulation::mesh_forces(MeshRuntime& mr, double dt) {
+// Mesh body k (part of the walls-and-meshes stage): positions, velocities, the body's motion, its contact history
+// (State::mesh_history[k]) => the history, force and torque of its candidates (added), contributions, reaction,
+// work.
+void Simulation::mesh_forces(int k, double dt) {
+  MeshRuntime& mr = meshes_[k];
+  MeshContactHistory* history = state_.mesh_history[k].data();
   const Model& m = *model_;
   State& s = state_;
   const geometry::TriangleMesh& mesh = mr.def.bvh->mesh();
@@ -159,9 +169,9 @@ void Simulation::mesh_forces(MeshRuntime& mr, double dt) {
     std::stable_sort(ts.hits.begin(), ts.hits.end(),
                      [](const geometry::MeshContact& a, const geometry::MeshContact& b) { return a.overlap > b.overlap; });
     const int nh = std::min<int>(static_cast<int>(ts.hits.size()), kMaxMeshContactsPerParticle);
-    MeshSlot* slot = &mr.slots[static_cast<std::size_t>(p) * kMaxMeshContactsPerParticle];
+    MeshContactHistory* slot = history + static_cast<std::size_t>(p) * kMaxMeshContactsPerParticle;
     // Match each contact to the slot whose normal it continues; the rest start with a fresh spring.
-    MeshSlot next[kMaxMeshContactsPerParticle];
+    MeshContactHistory next[kMaxMeshContactsPerParticle];
     bool taken[kMaxMeshContactsPerParticle] = {false, false, false, false};
     Vec3 f_total, t_total;
     const ContactCoefficients& cc = m.coefficients(m.material[p], mr.def.material);
@@ -170,20 +180,20 @@ void Simulation::mesh_forces(MeshRuntime& mr, double dt) {
       if (h >= nh) {
         mr.contrib[q] = Vec3{};
         mr.contrib_tri[q] = -1;
-        next[h] = MeshSlot{};
+        next[h] = MeshContactHistory{};
         continue;
       }
       const geometry::MeshContact& hit = ts.hits[h];
       const Vec3 nrm = to_vec3(rot * hit.normal);  // unit, body -> particle centre
       int best = -1;
       double best_cos = kSameContactCosine;
-      for (int k = 0; k < kMaxMeshContactsPerParticle; ++k) {
-        if (taken[k] || norm2(slot[k].normal) == 0.0) continue;
-        const double cs = dot(slot[k].normal, nrm);
-        if (cs > best_cos) { best_cos = cs; best = k; }
+      for (int q_old = 0; q_old < kMaxMeshContactsPerParticle; ++q_old) {
+        if (taken[q_old] || norm2(slot[q_old].normal) == 0.0) continue;
+        const double cs = dot(slot[q_old].normal, nrm);
+        if (cs > best_cos) { best_cos = cs; best = q_old; }
       }
       Vec3 hist;
-      if (best >= 0) { taken[best] = true; hist = slot[best].history; }
+      if (best >= 0) { taken[best] = true; hist = slot[best].spring; }
       const double lp = m.radius[p] - 0.5 * hit.overlap;        // centre to contact point [m]
       const Vec3 point = s.position[p] - lp * nrm;
       const Vec3 v_tool = to_vec3(mo.point_velocity(to_eigen(point)));
@@ -198,9 +208,9 @@ void Simulation::mesh_forces(MeshRuntime& mr, double dt) {
       mr.contrib[q] = cf.force;
       mr.contrib_point[q] = point;
       mr.contrib_tri[q] = hit.triangle;
-      next[h] = MeshSlot{nrm, hist};
+      next[h] = MeshContactHistory{nrm, hist};
     }
-    for (int k = 0; k < kMaxMeshContactsPerParticle; ++k) slot[k] = next[k];
+    for (int q_old = 0; q_old < kMaxMeshContactsPerParticle; ++q_old) slot[q_old] = next[q_old];
     s.force[p] += f_total;
     s.torque[p] += t_total;
   }

@@ -13,12 +13,8 @@ namespace stalklab::dem {
 void NeighborList::build(const std::vector<Vec3>& position, const std::vector<double>& radius, double skin,
                          const std::vector<int>* excluded_offsets, const std::vector<int>* excluded_partners) {
   const int n = static_cast<int>(position.size());
-  old_i_.swap(pair_i);
-  old_j_.swap(pair_j);
-  old_history_.swap(history);
   pair_i.clear();
   pair_j.clear();
-  history.clear();
   offsets.assign(static_cast<std::size_t>(n) + 1, 0);
   if (n == 0) { incidence.clear(); return; }
 
@@ -74,20 +70,9 @@ void NeighborList::build(const std::vector<Vec3>& position, const std::vector<do
   const int np = count_[n];
   pair_i.resize(np);
   pair_j.resize(np);
-  history.assign(np, Vec3{});
   for (int t = 0; t < threads; ++t)
     std::copy(thread_j_[t].begin(), thread_j_[t].end(), pair_j.begin() + count_[chunk_[t]]);
   for (int i = 0; i < n; ++i) std::fill(pair_i.begin() + count_[i], pair_i.begin() + count_[i + 1], i);
-
-  // Carry the contact history over (both lists sorted by (i, j): one merge).
-  {
-    std::size_t a = 0;
-    const std::size_t na = old_i_.size();
-    for (int k = 0; k < np && a < na; ++k) {
-      while (a < na && (old_i_[a] < pair_i[k] || (old_i_[a] == pair_i[k] && old_j_[a] < pair_j[k]))) ++a;
-      if (a < na && old_i_[a] == pair_i[k] && old_j_[a] == pair_j[k]) history[k] = old_history_[a];
-    }
-  }
 
   // CSR incidence, ascending pair index per particle.
   for (int k = 0; k < np; ++k) {
@@ -100,6 +85,18 @@ void NeighborList::build(const std::vector<Vec3>& position, const std::vector<do
   for (int k = 0; k < np; ++k) {
     incidence[count_[pair_i[k]]++] = 2 * k;
     incidence[count_[pair_j[k]]++] = 2 * k + 1;
+  }
+}
+
+void carry_pair_history(const std::vector<int>& from_i, const std::vector<int>& from_j, const std::vector<Vec3>& from,
+                        const std::vector<int>& to_i, const std::vector<int>& to_j, std::vector<Vec3>& to) {
+  const int np = static_cast<int>(to_i.size());
+  to.assign(np, Vec3{});
+  std::size_t a = 0;
+  const std::size_t na = from_i.size();
+  for (int k = 0; k < np && a < na; ++k) {
+    while (a < na && (from_i[a] < to_i[k] || (from_i[a] == to_i[k] && from_j[a] < to_j[k]))) ++a;
+    if (a < na && from_i[a] == to_i[k] && from_j[a] == to_j[k]) to[k] = from[a];
   }
 }
 

@@ -12,6 +12,8 @@
 namespace stalklab::dem {
 namespace {
 
+inline bool is_zero(const Vec3& v) { return v.x == 0.0 && v.y == 0.0 && v.z == 0.0; }
+
 // q <- exp(omega dt) q. Below 1e-2 rad per step the half-angle sine and cosine come from their Taylor series
 // (error < 1e-17), which keeps the hot loop free of trigonometric calls.
 inline Quat advance_orientation(const Quat& q, const Vec3& w, double dt) {
@@ -85,7 +87,7 @@ inline PairContact particle_contact(const Model& m, const State& s, int i, int j
   const double rsum = m.radius[i] + m.radius[j];
   const double d2 = norm2(d);
   if (d2 >= rsum * rsum) {
-    if (hist.x != 0.0 || hist.y != 0.0 || hist.z != 0.0) hist = Vec3{};  // no store on the common path
+    if (!is_zero(hist)) hist = Vec3{};  // no store on the common path
     return {};
   }
   const double dist = std::sqrt(d2);
@@ -114,6 +116,15 @@ inline PairContact touching_contact(const Model& m, const State& s, int i, int j
   return out;
 }
 
+// FNV-1a (64 bit) over the bytes of one value or of a vector's elements.
+template <class T>
+void hash_value(std::uint64_t& h, const T& v) {
+  const auto* p = reinterpret_cast<const unsigned char*>(&v);
+  for (std::size_t k = 0; k < sizeof(T); ++k) {
+    h ^= p[k];
+    h *= 1099511628211ull;
+  }
+}
 template <class T>
 void hash_bytes(std::uint64_t& h, const std::vector<T>& v) {
   const auto* p = reinterpret_cast<const unsigned char*>(v.data());
@@ -162,6 +173,7 @@ State State::initial(const Model& model) {
   s.bond_mt.assign(nb, Vec3{});
   s.bond_normal = model.bond_initial_normal;
   s.bond_broken.assign(nb, 0);
+  s.bond_contact_history.assign(nb, Vec3{});
   return s;
 }
 
@@ -178,19 +190,44 @@ Simulation::Simulation(std::shared_ptr<const Model> model, SimulationSettings se
     : model_(std::move(model)), settings_(settings), state_(std::move(initial)) {
   settings_.validate();
   const Model& m = *model_;
-  if (state_.n_particles() != m.n_particles() || static_cast<int>(state_.bond_fn.size()) != m.n_bonds())
-    throw std::invalid_argument("state does not match the model (particle or bond count)");
+  const std::size_t n = m.n_particles(), nb = m.n_bonds();
+  const State& s = state_;
+  auto check = [](const std::string& field, std::size_t size, std::size_t expected) {
+    if (size == expected) return;
+    std::ostringstream os;
+    os << "state does not match the model: State::" << field << " has " << size << " entries, expected " << expected;
+    throw std::invalid_argument(os.str());
+  };
+  check("position", s.position.size(), n);
+  check("orientation", s.orientation.size(), n);
+  check("velocity", s.velocity.size(), n);
+  check("angular_velocity", s.angular_velocity.size(), n);
+  check("external_force", s.external_force.size(), n);
+  check("fixed", s.fixed.size(), n);
+  check("force", s.force.size(), n);
+  check("torque", s.torque.size(), n);
+  check("bond_fn", s.bond_fn.size(), nb);
+  check("bond_ft", s.bond_ft.size(), nb);
+  check("bond_mn", s.bond_mn.size(), nb);
+  check("bond_mt", s.bond_mt.size(), nb);
+  check("bond_normal", s.bond_normal.size(), nb);
+  check("bond_broken", s.bond_broken.size(), nb);
+  check("bond_contact_history", s.bond_contact_history.size(), nb);
+  check("pair_j", s.pair_j.size(), s.pair_i.size());
+  check("pair_history", s.pair_history.size(), s.pair_i.size());
+  for (std::size_t w = 0; w < s.wall_history.size(); ++w)
+    check("wall_history[" + std::to_string(w) + "]", s.wall_history[w].size(), n);
+  for (std::size_t k = 0; k < s.mesh_history.size(); ++k)
+    check("mesh_history[" + std::to_string(k) + "]", s.mesh_history[k].size(), n * kMaxMeshContactsPerParticle);
   skin_ = base_skin_ = settings_.skin > 0.0 ? settings_.skin : 0.25 * m.min_radius();
-  const int nb = m.n_bonds();
   bond_force_.assign(nb, Vec3{});
   bond_torque_.assign(2 * static_cast<std::size_t>(nb), Vec3{});
   bond_mode_.assign(nb, 0);
   bond_point_.assign(nb, Vec3{});
-  bond_contact_history_.assign(nb, Vec3{});
   if (settings_.bond_damping_ratio > 0.0) {
     const double z2 = 2.0 * settings_.bond_damping_ratio;
     damp_.resize(nb);
-    for (int b = 0; b < nb; ++b) {
+    for (int b = 0; b < m.n_bonds(); ++b) {
       const int i = m.bond_i[b], j = m.bond_j[b];
       const double m_eff = m.mass[i] * m.mass[j] / (m.mass[i] + m.mass[j]);
       const double i_eff = m.inertia[i] * m.inertia[j] / (m.inertia[i] + m.inertia[j]);
@@ -206,7 +243,8 @@ int Simulation::add_wall(const Wall& wall) {
   wall.validate(model_->n_materials());
   WallRuntime w;
   w.def = wall;
-  w.history.assign(model_->n_particles(), Vec3{});
+  // A State from a checkpoint carries the wall's history (sized at construction); a new wall starts with none.
+  if (state_.wall_history.size() == walls_.size()) state_.wall_history.emplace_back(model_->n_particles(), Vec3{});
   walls_.push_back(std::move(w));
   return n_walls() - 1;
 }
@@ -221,6 +259,13 @@ Vec3 Simulation::wall_torque(int w, const Vec3& about) const {
 
 void Simulation::initialize() {
   if (initialized_) return;
+  if (state_.wall_history.size() != walls_.size() || state_.mesh_history.size() != meshes_.size()) {
+    std::ostringstream os;
+    os << "the state carries the contact histories of " << state_.wall_history.size() << " walls and "
+       << state_.mesh_history.size() << " mesh bodies, but " << walls_.size() << " walls and " << meshes_.size()
+       << " mesh bodies were added: restart a checkpoint with the walls and bodies of the run that wrote it";
+    throw std::invalid_argument(os.str());
+  }
   std::vector<Wall> defs;
   TimeStepPolicy policy = settings_.time_step;
   for (const auto& w : walls_) {
@@ -247,7 +292,7 @@ void Simulation::initialize() {
     dt_ = dt_report_.limit;
   }
   rebuild_lists();
-  compute_forces(0.0);
+  if (!state_.forces_evaluated) compute_forces(0.0);
   initialized_ = true;
 }
 
@@ -288,37 +333,68 @@ void Simulation::rebuild_lists() {
   const Model& m = *model_;
   const int n = m.n_particles();
   neighbors_.build(state_.position, m.radius, skin_, &m.bond_offsets, &m.bond_partners);
+  // The springs move from the old list's pairs (the State's keys) to the new list's.
+  carry_pair_history(state_.pair_i, state_.pair_j, state_.pair_history, neighbors_.pair_i, neighbors_.pair_j,
+                     carried_history_);
+  state_.pair_history.swap(carried_history_);
+  state_.pair_i = neighbors_.pair_i;
+  state_.pair_j = neighbors_.pair_j;
   const int np = neighbors_.n_pairs();
   pair_force_.assign(np, Vec3{});
   pair_torque_.assign(2 * static_cast<std::size_t>(np), Vec3{});
   position_at_build_ = state_.position;
-  for (auto& w : walls_) {
+  for (int k = 0; k < n_walls(); ++k) {
+    WallRuntime& w = walls_[k];
+    std::vector<Vec3>& history = state_.wall_history[k];
     w.candidates.clear();
     for (int i = 0; i < n; ++i) {
       if (wall_gap(w.def, state_.position[i], m.radius[i]) < skin_) w.candidates.push_back(i);
-      else w.history[i] = Vec3{};
+      else history[i] = Vec3{};
     }
     w.contrib.assign(w.candidates.size(), Vec3{});
     w.contrib_point.assign(w.candidates.size(), Vec3{});
     w.displacement = Vec3{};
   }
-  for (auto& mr : meshes_) rebuild_mesh_lists(mr);
+  for (int k = 0; k < n_mesh_bodies(); ++k) rebuild_mesh_lists(k);
   ++rebuilds_;
 }
 
+// The force evaluation at the new time, as named stages (cf. MuJoCo's mj_forward). Each stage's inputs => outputs:
+//   bond_forces           positions, velocities, bond memory, bond contact springs
+//                         => bond memory, bond contact springs, broken flags, bond slots, break log
+//   pair_forces           positions, velocities, neighbour pairs, pair springs => pair springs, pair slots
+//   gather_forces         bond and pair slots, external forces, gravity => force, torque (overwritten)
+//   wall_and_mesh_forces  positions, velocities, wall poses, mesh motions, wall and mesh histories
+//                         => wall and mesh histories, force and torque (added), reactions, work
+//   coupling_forces       the State => force, torque (added)
+//   damp_forces           force, torque, velocities => force, torque (local damping)
+// The bond and pair stages write only their own slots and springs; the gather sums the slots per particle in a
+// fixed order, so nothing depends on the thread count.
 void Simulation::compute_forces(double dt) {
+  bond_forces(dt);
+  pair_forces(dt);
+  gather_forces();
+  wall_and_mesh_forces(dt);
+  coupling_forces(dt);
+  damp_forces();
+  state_.forces_evaluated = true;
+}
+
+// Bond forces: positions, velocities, bond memory, bond contact springs => bond memory, bond contact springs,
+// broken flags, bond slots (bond_force_, bond_torque_), break log. One slot per bond: the parallel bond (vector
+// kernel for whole blocks, the scalar law for the rest) plus the pair's Hertz–Mindlin contact where the spheres
+// overlap, broken or not.
+void Simulation::bond_forces(double dt) {
   const Model& m = *model_;
   State& s = state_;
-  const int n = m.n_particles();
   const int nb = m.n_bonds();
   const bool feedback = settings_.bond_torque_feedback;
   const bool damped_bonds = !damp_.empty();
-
-  // ---- bonds: one slot per bond ----
+  Vec3* contact_history = s.bond_contact_history.data();
   int new_breaks = 0;
   int first_scalar = 0;  // bonds before it were done by the vector kernel
   if (simd::kHasVectorKernel && settings_.vector_kernels) {
-    const simd::BondSlots slots{bond_force_.data(), bond_torque_.data(), bond_contact_history_.data(),
+    const simd::BondSlots slots{bond_force_.data(), bond_torque_.data(), contact_history,
                                 bond_mode_.data(), bond_point_.data(), damped_bonds ? damp_.data() : nullptr};
     auto rolling = [&](int b, const Vec3& nrm, double li, double lj, double f_n, Vec3& torque_i, Vec3& torque_j) {
       const int i = m.bond_i[b], j = m.bond_j[b];
@@ -350,10 +426,10 @@ void Simulation::compute_forces(double dt) {
     PairContact pc;
     if (ev.distance < m.radius[i] + m.radius[j]) {
       pc = touching_contact(m, s, i, j, ev.normal, ev.distance, m.bond_r_eff[b], m.bond_m_eff[b],
-                            bond_contact_history_[b], dt);
+                            contact_history[b], dt);
     } else {
-      Vec3& h = bond_contact_history_[b];
-      if (h.x != 0.0 || h.y != 0.0 || h.z != 0.0) h = Vec3{};
+      Vec3& h = contact_history[b];
+      if (!is_zero(h)) h = Vec3{};  // no store on the common path
     }
     bond_force_[b] = keep * ev.force_on_j + pc.force;
     bond_torque_[2 * b] = keep * ev.torque_on_i + pc.torque_i;
@@ -366,12 +442,18 @@ void Simulation::compute_forces(double dt) {
     }
   }
   if (new_breaks > 0) log_breaks();
+}
 
-  // ---- particle-particle Hertz–Mindlin of the unbonded neighbour pairs: one slot per pair ----
+// Pair forces: positions, velocities, neighbour pairs, pair springs (State::pair_history, aligned with the list)
+// => pair springs, pair slots (pair_force_, pair_torque_). Hertz–Mindlin of the unbonded neighbour pairs, one
+// slot per pair; a pair apart has its spring reset.
+void Simulation::pair_forces(double dt) {
+  const Model& m = *model_;
+  const State& s = state_;
   const int np = neighbors_.n_pairs();
   const int* pi_ = neighbors_.pair_i.data();
   const int* pj_ = neighbors_.pair_j.data();
-  Vec3* hist = neighbors_.history.data();
+  Vec3* hist = state_.pair_history.data();
 #pragma omp parallel for schedule(static) if (np >= kParallelMin)
   for (int k = 0; k < np; ++k) {
     const PairContact c = particle_contact(m, s, pi_[k], pj_[k], hist[k], dt);
@@ -379,8 +461,14 @@ void Simulation::compute_forces(double dt) {
     pair_torque_[2 * k] = c.torque_i;
     pair_torque_[2 * k + 1] = c.torque_j;
   }
+}
 
-  // ---- gather per particle in CSR order ----
+// Gather: bond and pair slots, external forces, gravity => force, torque (overwritten). Per particle in CSR order
+// (bonds first, then pairs, each in ascending slot), so the sums do not depend on the thread count.
+void Simulation::gather_forces() {
+  const Model& m = *model_;
+  State& s = state_;
+  const int n = m.n_particles();
   const int* b_off = m.bond_offsets.data();
   const int* b_inc = m.bond_incidence.data();
   const int* p_off = neighbors_.offsets.data();
@@ -406,54 +494,68 @@ void Simulation::compute_forces(double dt) {
     s.force[i] = f;
     s.torque[i] = t;
   }
+}
 
-  // ---- walls, one after another (each candidate once per wall: no races) ----
-  for (auto& w : walls_) {
-    const Wall& def = w.def;
-    const int nc = static_cast<int>(w.candidates.size());
-    const int* cand = w.candidates.data();
+// Walls and meshes: positions, velocities, wall poses and velocities, mesh motions, wall and mesh histories
+// => wall and mesh histories, force and torque of their candidates (added), reactions, work. One wall or body
+// after another; within one, each candidate particle once (no races).
+void Simulation::wall_and_mesh_forces(double dt) {
+  for (int w = 0; w < n_walls(); ++w) wall_forces(w, dt);
+  for (int k = 0; k < n_mesh_bodies(); ++k) mesh_forces(k, dt);
+}
+
+// Wall w: Hertz–Mindlin with R, m -> infinity; the tangential spring of particle p is State::wall_history[w][p].
+void Simulation::wall_forces(int w, double dt) {
+  const Model& m = *model_;
+  State& s = state_;
+  WallRuntime& wr = walls_[w];
+  const Wall& def = wr.def;
+  Vec3* history = s.wall_history[w].data();
+  const int nc = static_cast<int>(wr.candidates.size());
+  const int* cand = wr.candidates.data();
 #pragma omp parallel for schedule(static) if (nc >= kParallelMin)
-    for (int c = 0; c < nc; ++c) {
-      const int p = cand[c];
-      const WallContactGeometry wg = wall_contact(def, s.position[p], m.radius[p]);
-      if (wg.overlap <= 0.0) {
-        w.history[p] = Vec3{};
-        w.contrib[c] = Vec3{};
-        continue;
-      }
-      const ContactCoefficients& cc = m.coefficients(m.material[p], def.material);
-      const double lp = m.radius[p] - 0.5 * wg.overlap;
-      const ContactGeometry geo{wg.normal, wg.overlap, m.radius[p], m.mass[p]};
-      const Vec3 v_rel = (s.velocity[p] + cross(s.angular_velocity[p], (-lp) * wg.normal)) - def.velocity;
-      const ContactForce cf = hertz_mindlin(cc, geo, v_rel, w.history[p], dt);
-      Vec3 t = (-lp) * cross(wg.normal, cf.force);
-      if (cc.rolling_friction > 0.0 && dt > 0.0)
-        t += edem_rolling_torque(cc.rolling_friction, cf.normal_force, lp, s.angular_velocity[p], m.inertia[p], 1.0 / dt);
-      s.force[p] += cf.force;
-      s.torque[p] += t;
-      w.contrib[c] = cf.force;
-      w.contrib_point[c] = s.position[p] - lp * wg.normal;
+  for (int c = 0; c < nc; ++c) {
+    const int p = cand[c];
+    const WallContactGeometry wg = wall_contact(def, s.position[p], m.radius[p]);
+    if (wg.overlap <= 0.0) {
+      history[p] = Vec3{};
+      wr.contrib[c] = Vec3{};
+      continue;
     }
-    Vec3 on_particles;
-    for (int c = 0; c < nc; ++c) on_particles += w.contrib[c];
-    w.reaction = -on_particles;
-    w.work += dot(on_particles, def.velocity) * dt;
+    const ContactCoefficients& cc = m.coefficients(m.material[p], def.material);
+    const double lp = m.radius[p] - 0.5 * wg.overlap;
+    const ContactGeometry geo{wg.normal, wg.overlap, m.radius[p], m.mass[p]};
+    const Vec3 v_rel = (s.velocity[p] + cross(s.angular_velocity[p], (-lp) * wg.normal)) - def.velocity;
+    const ContactForce cf = hertz_mindlin(cc, geo, v_rel, history[p], dt);
+    Vec3 t = (-lp) * cross(wg.normal, cf.force);
+    if (cc.rolling_friction > 0.0 && dt > 0.0)
+      t += edem_rolling_torque(cc.rolling_friction, cf.normal_force, lp, s.angular_velocity[p], m.inertia[p], 1.0 / dt);
+    s.force[p] += cf.force;
+    s.torque[p] += t;
+    wr.contrib[c] = cf.force;
+    wr.contrib_point[c] = s.position[p] - lp * wg.normal;
   }
+  Vec3 on_particles;
+  for (int c = 0; c < nc; ++c) on_particles += wr.contrib[c];
+  wr.reaction = -on_particles;
+  wr.work += dot(on_particles, def.velocity) * dt;
+}
 
-  // ---- mesh bodies, one after another ----
-  for (auto& mr : meshes_) mesh_forces(mr, dt);
+// Couplings: the State => force, torque (added), in the order the couplings were added, from one thread.
+void Simulation::coupling_forces(double dt) {
+  for (auto& c : couplings_) c->apply(*model_, state_, dt);
+}
 
-  // ---- couplings to bodies outside the particle system ----
-  for (auto& c : couplings_) c->apply(m, s, dt);
-
-  // ---- local non-viscous damping (Cundall 1987) ----
-  if (settings_.local_damping > 0.0) {
-    const double a = settings_.local_damping;
+// Damping: force, torque, velocities => force, torque. Local non-viscous damping (Cundall 1987), when on.
+void Simulation::damp_forces() {
+  if (settings_.local_damping <= 0.0) return;
+  State& s = state_;
+  const int n = s.n_particles();
+  const double a = settings_.local_damping;
 #pragma omp parallel for schedule(static) if (n >= kParallelMin)
-    for (int i = 0; i < n; ++i) {
-      s.force[i] = local_damping(s.force[i], s.velocity[i], a);
-      s.torque[i] = local_damping(s.torque[i], s.angular_velocity[i], a);
-    }
+  for (int i = 0; i < n; ++i) {
+    s.force[i] = local_damping(s.force[i], s.velocity[i], a);
+    s.torque[i] = local_damping(s.torque[i], s.angular_velocity[i], a);
   }
 }
 
@@ -555,13 +657,16 @@ Energies Simulation::energies() const {
 
 double Simulation::engine_bytes() const {
   auto b = [](const auto& v) { return static_cast<double>(v.capacity() * sizeof(v[0])); };
-  double t = b(bond_force_) + b(bond_torque_) + b(bond_mode_) +
-             b(bond_point_) + b(bond_contact_history_) + b(pair_force_) + b(pair_torque_) + b(position_at_build_) + b(damp_);
-  t += b(neighbors_.pair_i) + b(neighbors_.pair_j) + b(neighbors_.history) + b(neighbors_.offsets) +
-       b(neighbors_.incidence);
-  for (const auto& w : walls_) t += b(w.history) + b(w.candidates) + b(w.contrib) + b(w.contrib_point);
+  const State& s = state_;
+  double t = b(bond_force_) + b(bond_torque_) + b(bond_mode_) + b(bond_point_) + b(pair_force_) + b(pair_torque_) +
+             b(carried_history_) + b(position_at_build_) + b(damp_);
+  t += b(s.bond_contact_history) + b(s.pair_i) + b(s.pair_j) + b(s.pair_history);
+  for (const auto& h : s.wall_history) t += b(h);
+  for (const auto& h : s.mesh_history) t += b(h);
+  t += b(neighbors_.pair_i) + b(neighbors_.pair_j) + b(neighbors_.offsets) + b(neighbors_.incidence);
+  for (const auto& w : walls_) t += b(w.candidates) + b(w.contrib) + b(w.contrib_point);
   for (const auto& mr : meshes_)
-    t += b(mr.slots) + b(mr.candidates) + b(mr.tri_offsets) + b(mr.tri_list) + b(mr.contrib) + b(mr.contrib_point) +
+    t += b(mr.candidates) + b(mr.tri_offsets) + b(mr.tri_list) + b(mr.contrib) + b(mr.contrib_point) +
          b(mr.contrib_tri);
   return t;
 }
@@ -569,17 +674,32 @@ double Simulation::engine_bytes() const {
 std::uint64_t Simulation::state_hash() const {
   std::uint64_t h = 1469598103934665603ull;
   const State& s = state_;
+  hash_value(h, s.time);
+  hash_value(h, s.step);
   hash_bytes(h, s.position);
   hash_bytes(h, s.orientation);
   hash_bytes(h, s.velocity);
   hash_bytes(h, s.angular_velocity);
+  hash_bytes(h, s.external_force);
+  hash_bytes(h, s.fixed);
   hash_bytes(h, s.bond_fn);
   hash_bytes(h, s.bond_ft);
   hash_bytes(h, s.bond_mn);
   hash_bytes(h, s.bond_mt);
+  hash_bytes(h, s.bond_normal);
   hash_bytes(h, s.bond_broken);
-  const std::vector<double> t{s.time};
-  hash_bytes(h, t);
+  hash_bytes(h, s.bond_contact_history);
+  // Pair springs by key, the touching pairs only: the list's other pairs depend on the skin and the rebuilds.
+  for (std::size_t k = 0; k < s.pair_history.size(); ++k) {
+    if (is_zero(s.pair_history[k])) continue;
+    hash_value(h, s.pair_i[k]);
+    hash_value(h, s.pair_j[k]);
+    hash_value(h, s.pair_history[k]);
+  }
+  for (const auto& w : s.wall_history) hash_bytes(h, w);
+  for (const auto& mh : s.mesh_history) hash_bytes(h, mh);
+  hash_bytes(h, s.force);
+  hash_bytes(h, s.torque);
   return h;
 }
 

@@ -66,16 +66,24 @@ class ParticleCoupling {
 class Simulation {
  public:
   Simulation(std::shared_ptr<const Model> model, SimulationSettings settings);
+  // From a State: State::initial(model) edited, or a checkpoint (a copy of another Simulation's state() of the same
+  // model). A checkpoint restarted with the same settings, the same walls (as they are now: sim.wall(w)) and mesh
+  // bodies added in the same order, and dt fixed to the first run's dt() (an automatic step is chosen anew from
+  // the walls and bodies as added), steps on bit-identically to the uninterrupted run. Wall and mesh reactions,
+  // work and the break log start afresh (they are outputs, not state).
   Simulation(std::shared_ptr<const Model> model, SimulationSettings settings, State initial);
 
-  int add_wall(const Wall& wall);      // before the first step; returns its index
+  // Before the first step; returns its index. The wall's tangential history is state().wall_history[index]:
+  // zero for a new wall, kept when the State it started from carries one (a checkpoint).
+  int add_wall(const Wall& wall);
   Wall& wall(int w) { return walls_[w].def; }
   const Wall& wall(int w) const { return walls_[w].def; }
   int n_walls() const { return static_cast<int>(walls_.size()); }
   Vec3 wall_force(int w) const { return walls_[w].reaction; }   // force of the particles on the wall [N]
   Vec3 wall_torque(int w, const Vec3& about) const;             // torque of the particles on the wall [N m]
 
-  // Rigid triangle-mesh bodies (dem/mesh_body.h), before the first step; returns its index.
+  // Rigid triangle-mesh bodies (dem/mesh_body.h), before the first step; returns its index. Its contact history
+  // is state().mesh_history[index], zero or carried from the State as for walls.
   int add_mesh_body(MeshBody body);
   int n_mesh_bodies() const { return static_cast<int>(meshes_.size()); }
   const MeshBody& mesh_body(int k) const { return meshes_[k].def; }
@@ -111,13 +119,17 @@ class Simulation {
   const NeighborList& neighbors() const { return neighbors_; }
   std::int64_t neighbor_rebuilds() const { return rebuilds_; }
   double skin() const { return skin_; }  // [m] the Verlet skin now (it follows the fastest particle)
+  // FNV-1a over the whole State: time, step, the particles' kinematics, inputs, forces and torques, the bond
+  // memory, and every contact history (the pair springs by pair key and only where non-zero, so that the hash
+  // does not depend on which extra pairs the neighbour list holds). Not the forces_evaluated flag.
   std::uint64_t state_hash() const;
-  double engine_bytes() const;        // memory held by the neighbour list, wall lists and per-step buffers [bytes]   // FNV-1a over positions, orientations, velocities, bond memory and time
+  // Memory held by the neighbour list, the State's contact histories, the wall and mesh lists and the per-step
+  // buffers [bytes].
+  double engine_bytes() const;
 
  private:
   struct WallRuntime {
     Wall def;
-    std::vector<Vec3> history;        // (n_particles) tangential spring per particle [m]
     std::vector<int> candidates;      // particles within the skin of the wall at the last list build
     std::vector<Vec3> contrib;        // (candidates) force on each candidate [N]
     std::vector<Vec3> contrib_point;  // (candidates) contact point [m]
@@ -125,15 +137,10 @@ class Simulation {
     Vec3 reaction;                    // force of the particles on the wall [N]
     double work = 0.0;                // work done by the wall on the particles [J]
   };
-  struct MeshSlot {                   // tangential history of one contact of one particle with a mesh body
-    Vec3 normal;                      // unit contact normal at the last step (zero: free slot)
-    Vec3 history;                     // tangential spring [m]
-  };
   struct MeshRuntime {
     MeshBody def;
     MeshMotion motion;                // at the current time
     double reach = 0.0;               // [m] largest distance of a vertex from the mesh-frame origin
-    std::vector<MeshSlot> slots;      // (n_particles * kMaxMeshContactsPerParticle)
     std::vector<int> candidates;      // particles within the skin of the body at the last list build
     std::vector<int> tri_offsets;     // (candidates + 1) CSR into tri_list
     std::vector<int> tri_list;        // candidate triangles of each candidate particle
@@ -144,9 +151,19 @@ class Simulation {
     Vec3 reaction;                    // force of the particles on the body [N]
     double work = 0.0;                // [J] work done by the body on the particles
   };
-  void compute_forces(double dt_increment);
-  void rebuild_mesh_lists(MeshRuntime& mr);
-  void mesh_forces(MeshRuntime& mr, double dt);
+  // The force evaluation at the new time, as named stages in this order (each stage's definition heads it with
+  // its inputs => outputs). dt is the step that led here (0 at the initial evaluation).
+  void compute_forces(double dt);
+  void bond_forces(double dt);
+  void pair_forces(double dt);
+  void gather_forces();
+  void wall_and_mesh_forces(double dt);
+  void wall_forces(int w, double dt);
+  void mesh_forces(int k, double dt);
+  void coupling_forces(double dt);
+  void damp_forces();
+
+  void rebuild_mesh_lists(int k);
   void advance_meshes(double dt);     // poses at the new time; travel bounds for the list check
   void rebuild_lists();
   bool lists_stale() const;
@@ -173,10 +190,10 @@ class Simulation {
   std::vector<Vec3> bond_torque_;     // (2 n_bonds) torque on i at 2b, on j at 2b + 1 [N m]
   std::vector<std::uint8_t> bond_mode_;  // (n_bonds) 1 for a bond that broke in this step (not yet logged)
   std::vector<Vec3> bond_point_;      // (n_bonds) contact point of a bond breaking this step [m]
-  std::vector<Vec3> bond_contact_history_;  // (n_bonds) tangential spring of the bonded pair's Hertz contact [m]
   // Unbonded neighbour pairs (bonded pairs carry their contact in their bond slot).
   std::vector<Vec3> pair_force_;      // (n_pairs) force on j [N]
   std::vector<Vec3> pair_torque_;     // (2 n_pairs) torque on i at 2k, on j at 2k + 1 [N m]
+  std::vector<Vec3> carried_history_;  // (n_pairs) list rebuild scratch: the springs carried to the new pairs [m]
   std::vector<Vec3> position_at_build_;  // (n_particles) positions at the last list build [m]
   std::vector<BondDamping> damp_;     // (n_bonds) viscous bond damping; empty when off
 };

@@ -4,3 +4,4 @@ stalklab_add_test(test_dem_bond_kernel SOURCES test_bond_kernel.cpp LIBS stalkla
 stalklab_add_test(test_dem_beam SOURCES test_beam.cpp LIBS stalklab::dem)
 stalklab_add_test(test_dem_engine SOURCES test_engine.cpp LIBS stalklab::dem stalklab::lab)
 stalklab_add_test(test_dem_mesh_contact SOURCES test_mesh_contact.cpp LIBS stalklab::dem stalklab::geometry)
+stalklab_add_test(test_dem_state SOURCES test_state.cpp LIBS stalklab::dem stalklab::geometry)
