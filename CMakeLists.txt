@@ -14,6 +14,10 @@ option(STALKLAB_NATIVE       "Optimise for a CPU (-march=STALKLAB_MARCH)" ON)
 # builds the AVX2 kernel on any newer CPU (to compare it with the AVX-512 one on the same machine), x86-64-v4 the
 # AVX-512 one.
 set(STALKLAB_MARCH "native" CACHE STRING "-march value when STALKLAB_NATIVE is on (native, x86-64-v3, x86-64-v4, ...)")
+# Portable: results that do not depend on the build machine's CPU (docs/engine_speed.md): no -march,
+# -ffp-contract=off (no FMA fusing), the scalar bond law, the same -O3. tests/dem/test_determinism.cpp pins the
+# state hash of a short bonded-stalk run in this build.
+option(STALKLAB_PORTABLE     "Reproducible across x86-64 machines: no -march, no FP contraction, scalar bond law" OFF)
 option(STALKLAB_WITH_BULLET  "Mesh BVH through Bullet (double precision)" ON)
 option(STALKLAB_WITH_ASSIMP  "Mesh loading through assimp" ON)
 option(STALKLAB_WITH_OSMESA  "Headless rendering through OSMesa" ON)
@@ -49,11 +53,18 @@ target_compile_options(stalklab_options INTERFACE -Wall -Wextra -Wpedantic -Wsha
 # -march=native (GCC bug 105593): a false positive from the system headers, silenced for GCC only.
 target_compile_options(stalklab_options INTERFACE
   $<$<CXX_COMPILER_ID:GNU>:-Wno-uninitialized -Wno-maybe-uninitialized>)
-if(STALKLAB_NATIVE)
+if(STALKLAB_NATIVE AND NOT STALKLAB_PORTABLE)
   target_compile_options(stalklab_options INTERFACE $<$<CONFIG:Release,RelWithDebInfo>:-march=${STALKLAB_MARCH}>)
 endif()
-# -O3; FMA contraction (ISO C++ mode would turn it off) and no errno from sqrt: deterministic, faster.
-target_compile_options(stalklab_options INTERFACE $<$<CONFIG:Release,RelWithDebInfo>:-O3> -ffp-contract=fast -fno-math-errno -fno-trapping-math)
+# -O3; FMA contraction (ISO C++ mode would turn it off) and no errno from sqrt: deterministic, faster. The
+# portable build turns contraction off: whether a * b + c is fused then no longer depends on the instruction set.
+if(STALKLAB_PORTABLE)
+  set(stalklab_fp_contract -ffp-contract=off)
+  target_compile_definitions(stalklab_options INTERFACE STALKLAB_PORTABLE)
+else()
+  set(stalklab_fp_contract -ffp-contract=fast)
+endif()
+target_compile_options(stalklab_options INTERFACE $<$<CONFIG:Release,RelWithDebInfo>:-O3> ${stalklab_fp_contract} -fno-math-errno -fno-trapping-math)
 target_include_directories(stalklab_options INTERFACE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(stalklab_options INTERFACE STALKLAB_VERSION="${PROJECT_VERSION}")
 

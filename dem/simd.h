@@ -30,8 +30,13 @@ using D = stdx::native_simd<double>;  // one double per lane
 using Mask = D::mask_type;            // one flag per lane
 inline constexpr int kLanes = static_cast<int>(D::size());
 
-// The vector kernel pays from four lanes on (AVX2); narrower builds (SSE2) take the scalar law for every bond.
+// The vector kernel pays from four lanes on (AVX2); narrower builds (SSE2) take the scalar law for every bond, and
+// so does the portable build (STALKLAB_PORTABLE), whose results must not depend on the vector width.
+#if defined(STALKLAB_PORTABLE)
+inline constexpr bool kHasVectorKernel = false;
+#else
 inline constexpr bool kHasVectorKernel = kLanes >= 4;
+#endif
 
 // Name of the instruction set the width comes from, for reports.
 inline constexpr const char* kIsaName = kLanes >= 8 ? "AVX-512" : (kLanes == 4 ? "AVX2" : "SSE2");
