@@ -92,11 +92,21 @@ TEST(CliStalk, EveryOptionLandsInItsOwnField) {
     EXPECT_TRUE(c.changed(s)) << c.args[0];
     EXPECT_NE(source.find("with command-line overrides"), std::string::npos) << c.args[0];
     // The neighbours in the old positional list keep their values.
-    if (c.args[0] != "--diameter-mm") EXPECT_EQ(s.diameter, base.diameter) << c.args[0];
-    if (c.args[0] != "--seed") EXPECT_EQ(s.seed, base.seed) << c.args[0];
-    if (c.args[0] != "--fine-mass-scaling") EXPECT_EQ(s.fine_mass_scaling, base.fine_mass_scaling) << c.args[0];
-    if (c.args[0] != "--fine-centre-mm") EXPECT_EQ(s.fine_centre, base.fine_centre) << c.args[0];
-    if (c.args[0] != "--tau-max") EXPECT_EQ(s.bond.shear_strength, base.bond.shear_strength) << c.args[0];
+    if (c.args[0] != "--diameter-mm") {
+      EXPECT_EQ(s.diameter, base.diameter) << c.args[0];
+    }
+    if (c.args[0] != "--seed") {
+      EXPECT_EQ(s.seed, base.seed) << c.args[0];
+    }
+    if (c.args[0] != "--fine-mass-scaling") {
+      EXPECT_EQ(s.fine_mass_scaling, base.fine_mass_scaling) << c.args[0];
+    }
+    if (c.args[0] != "--fine-centre-mm") {
+      EXPECT_EQ(s.fine_centre, base.fine_centre) << c.args[0];
+    }
+    if (c.args[0] != "--tau-max") {
+      EXPECT_EQ(s.bond.shear_strength, base.bond.shear_strength) << c.args[0];
+    }
   }
 }
 
