@@ -66,6 +66,9 @@ struct SweepCli {
   SweepOptions options;
 };
 void add_sweep_options(CLI::App* cmd, SweepCli& c);
+// `stalklab jobs status DIR` and `stalklab jobs cancel DIR [--task N ...]` (apps/slurm.h).
+void add_jobs_options(CLI::App* cmd, JobsOptions& o);
+void add_jobs_cancel_options(CLI::App* cmd, JobsOptions& o);
 
 // Commands whose options need no conversion fill their options struct directly.
 void add_calibrate_options(CLI::App* cmd, CalibrateOptions& o);

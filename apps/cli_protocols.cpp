@@ -233,6 +233,32 @@ void add_sweep_options(CLI::App* cmd, SweepCli& c) {
   cmd->add_option("--out", c.options.out, "output folder (results.csv, summary.md, points/)")->capture_default_str();
   cmd->add_option("-j,--jobs", c.options.jobs, "runs at a time (one thread each)")->capture_default_str()
       ->check(CLI::Range(1, 256));
+  SlurmOptions& s = c.options.slurm;
+  cmd->add_option("--engine", c.options.engine, "where the runs execute: local (-j at a time) | slurm (an sbatch job "
+                  "array; see docs/slurm.md)")->capture_default_str()->check(CLI::IsMember({"local", "slurm"}));
+  cmd->add_flag("--dry-run", c.options.dry_run, "print what would run and run nothing (slurm: the job array script "
+                "and its task lines)");
+  cmd->add_option("--partition", s.partition, "slurm: sbatch --partition");
+  cmd->add_option("--time", s.time, "slurm: sbatch --time, per task (e.g. 30:00)");
+  cmd->add_option("--mem", s.mem, "slurm: sbatch --mem, per task (e.g. 2G)");
+  cmd->add_option("--account", s.account, "slurm: sbatch --account");
+  cmd->add_option("--sbatch-arg", s.sbatch_args, "slurm: another sbatch option, as one #SBATCH line (repeatable; "
+                  "write --sbatch-arg=--qos=low)")->allow_extra_args(false);
+  cmd->add_option("--runs-per-task", s.runs_per_task, "slurm: runs per array task, one after the other (for short "
+                  "runs)")->capture_default_str()->check(CLI::Range(1, 100000));
+  cmd->add_option("--poll-s", s.poll_s, "slurm: seconds between squeue polls")->capture_default_str()
+      ->check(CLI::Range(0.1, 3600.0));
+}
+
+void add_jobs_options(CLI::App* cmd, JobsOptions& o) {
+  cmd->add_option("dir", o.dir, "a sweep's output folder (holding slurm/job.json)")->required()
+      ->check(CLI::ExistingDirectory);
+}
+
+void add_jobs_cancel_options(CLI::App* cmd, JobsOptions& o) {
+  add_jobs_options(cmd, o);
+  cmd->add_option("--task", o.tasks, "cancel only this array task (repeatable; default: the whole job)")
+      ->allow_extra_args(false)->check(CLI::NonNegativeNumber);
 }
 
 }  // namespace stalklab::app

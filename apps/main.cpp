@@ -64,6 +64,14 @@ int main(int argc, char** argv) {
   auto* cmd_sweep = subcommand(app, sweep, app::add_sweep_options, "sweep",
                                "run a protocol over design parameters (grid, Latin hypercube, stalk variants, packing "
                                "repeats) as parallel processes; resumable");
+  auto* cmd_jobs = app.add_subcommand("jobs", "the Slurm job of a sweep run with --engine slurm");
+  cmd_jobs->require_subcommand(1);
+  app::JobsOptions jobs_status, jobs_cancel;
+  auto* cmd_jobs_status = subcommand(*cmd_jobs, jobs_status, app::add_jobs_options, "status",
+                                     "each task's Slurm state and whether its runs are finished (from the outputs)");
+  auto* cmd_jobs_cancel = subcommand(*cmd_jobs, jobs_cancel, app::add_jobs_cancel_options, "cancel",
+                                     "cancel the job (scancel), or some of its tasks; a rerun of the sweep resubmits "
+                                     "the unfinished runs");
   app::CalibrateOptions calibrate;
   auto* cmd_calibrate = subcommand(app, calibrate, app::add_calibrate_options, "calibrate",
                                    "calibrate the bond parameters against the paper's bending strength and shear force "
@@ -129,6 +137,8 @@ int main(int argc, char** argv) {
       const app::SweepReport rep = app::run_sweep(app::load_sweep_toml(sweep.file, valid), sweep.options);
       return rep.failed == 0 ? 0 : 4;
     }
+    if (cmd_jobs_status->parsed()) return app::run_jobs_status(jobs_status);
+    if (cmd_jobs_cancel->parsed()) return app::run_jobs_cancel(jobs_cancel);
     if (cmd_calibrate->parsed()) return app::run_calibrate_command(calibrate);
     if (cmd_validate->parsed()) return app::run_validate_command(validate);
     if (cmd_render->parsed()) return render::render_run_dir(render_run.run_dir, app::to_render_options(render_run));

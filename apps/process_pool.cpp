@@ -36,8 +36,6 @@ std::string job_key(const std::vector<std::string>& args) {
   return buf;
 }
 
-namespace {
-
 std::string log_tail(const fs::path& log, int lines) {
   std::ifstream in(log);
   std::vector<std::string> all;
@@ -51,6 +49,8 @@ std::string log_tail(const fs::path& log, int lines) {
     out += "    | " + all[i] + "\n";
   return out;
 }
+
+namespace {
 
 pid_t spawn(const fs::path& exe, const PoolJob& job) {
   ensure_directory(job.folder);

@@ -43,6 +43,10 @@ std::filesystem::path self_executable();
 // Runs the jobs that are not done yet; returns one outcome per job (in job order).
 std::vector<PoolOutcome> run_pool(const std::vector<PoolJob>& jobs, const PoolOptions& options = {});
 
+// The last `lines` lines of a child's log, each indented as "    | ...", a progress bar's rewrites (\r) reduced to
+// their last state: the end of an error message.
+std::string log_tail(const std::filesystem::path& log, int lines);
+
 // A stable 16-hex-digit key of a job's arguments (FNV-1a), for folder names that make reruns find their results.
 std::string job_key(const std::vector<std::string>& args);
 

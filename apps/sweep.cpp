@@ -366,14 +366,28 @@ SweepReport run_sweep(const SweepSpec& spec, const SweepOptions& opt) {
     else ++rep.failed;
     write_csv();
   };
+  const bool slurm = opt.engine == "slurm";
+  if (!slurm && opt.engine != "local") throw std::invalid_argument("engine '" + opt.engine + "' (valid: local, slurm)");
+  if (opt.dry_run) {
+    if (slurm) std::fputs(slurm_dry_run(jobs, po, opt.slurm, out / "slurm").c_str(), stdout);
+    for (const PoolJob& j : jobs) {
+      if (slurm || fs::exists(j.done_file)) continue;
+      std::string line = "stalklab";
+      for (const std::string& a : j.args) line += " " + shell_quote(a);
+      std::printf("%s\n", line.c_str());
+    }
+    return rep;
+  }
   if (!opt.quiet) {
-    std::printf("sweep %s: %s, %zu runs (%d repeats), %d at a time; results in %s\n",
+    const std::string how = slurm ? std::string("as a Slurm job array") : std::to_string(opt.jobs) + " at a time";
+    std::printf("sweep %s: %s, %zu runs (%d repeats), %s; results in %s\n",
                 spec.name.empty() ? spec.source.c_str() : spec.name.c_str(), spec.protocol.c_str(), points.size(),
-                spec.repeats, opt.jobs, rep.results_csv.string().c_str());
+                spec.repeats, how.c_str(), rep.results_csv.string().c_str());
     std::fflush(stdout);
   }
   write_csv();
-  run_pool(jobs, po);
+  if (slurm) run_pool_slurm(jobs, po, opt.slurm, out / "slurm");
+  else run_pool(jobs, po);
 
   // summary: best run per metric (numbers: lowest mean over repeats; true/false: most often true), main effects
   std::ostringstream md;
