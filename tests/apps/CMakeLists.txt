@@ -1,3 +1,13 @@
 stalklab_add_test(test_process_pool SOURCES test_process_pool.cpp test_sweep.cpp test_compare.cpp test_output.cpp
-                  LIBS stalklab::runner)
+                  test_slurm_script.cpp LIBS stalklab::runner)
 stalklab_add_test(test_cli SOURCES test_cli.cpp LIBS stalklab::cli)
+
+# The Slurm engine on a one-node cluster of this machine (scripts/slurm-local.sh): label slurm, in the default suite
+# (about 30 s). RESOURCE_LOCK: the cluster's ports and folder are this machine's, one user at a time.
+add_executable(test_slurm_cluster test_slurm_cluster.cpp)
+target_link_libraries(test_slurm_cluster PRIVATE stalklab::options GTest::gtest_main)
+target_compile_definitions(test_slurm_cluster PRIVATE STALKLAB_EXE="$<TARGET_FILE:stalklab>"
+                           STALKLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(test_slurm_cluster stalklab)
+gtest_discover_tests(test_slurm_cluster DISCOVERY_MODE PRE_TEST WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                     PROPERTIES LABELS slurm TIMEOUT 300 RESOURCE_LOCK slurm_local)
