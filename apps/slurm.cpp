@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstdlib>
 #include <chrono>
 #include <cstdio>
 #include <ctime>
@@ -17,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/output.h"
+#include "lab/stalk_params.h"
 
 namespace stalklab::app {
 namespace fs = std::filesystem;
@@ -149,20 +151,31 @@ struct Submission {
   std::string script, lines;
 };
 
-Submission prepare(const std::vector<PoolJob>& jobs, const std::vector<std::size_t>& todo, const PoolOptions& pool,
-                   const SlurmOptions& opt, const fs::path& slurm_dir) {
+// The program the tasks run. This one is copied into the sweep's folder (which the nodes share) when the job is
+// submitted, as the local engine runs /proc/self/exe: a rebuild while the job waits in the queue changes no run.
+fs::path task_executable(const PoolOptions& pool, const fs::path& slurm_dir, bool copy) {
+  if (!pool.executable.empty()) return fs::absolute(pool.executable);
+  const fs::path dest = fs::absolute(slurm_dir / "stalklab");
+  if (copy) {
+    const fs::path tmp = dest.string() + ".tmp";
+    fs::copy_file(self_executable(), tmp, fs::copy_options::overwrite_existing);
+    fs::permissions(tmp, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec |
+                             fs::perms::others_read | fs::perms::others_exec);
+    fs::rename(tmp, dest);
+  }
+  return dest;
+}
+
+Submission prepare(const std::vector<PoolJob>& jobs, const std::vector<std::size_t>& todo, const fs::path& exe,
+                   SlurmOptions opt, const fs::path& slurm_dir) {
   if (opt.runs_per_task < 1)
     throw std::invalid_argument("runs per task: " + std::to_string(opt.runs_per_task) + " (valid: >= 1)");
-  // Tasks run on other nodes: the program by its real path (not /proc/self/exe), the folders from the same
-  // working directory as here.
-  fs::path exe = pool.executable;
-  if (exe.empty()) {
-    exe = fs::read_symlink(self_executable());
-    if (exe.string().find(" (deleted)") != std::string::npos)
-      throw std::runtime_error("this stalklab's file was replaced since it started (" + exe.string() +
-                               "): start the sweep again with the new one");
+  // Every task reads the stalk parameter file this program reads by default, named, so that a node without it
+  // fails loudly instead of running the built-in stalk.
+  if (opt.stalk_file.empty() && !std::getenv("STALKLAB_STALK")) {
+    const fs::path f = lab::default_stalk_file();
+    if (file_exists(f)) opt.stalk_file = fs::absolute(f);
   }
-  exe = fs::absolute(exe);
   Submission s;
   for (std::size_t k = 0; k < todo.size(); ++k) {
     if (k % static_cast<std::size_t>(opt.runs_per_task) == 0) s.tasks.emplace_back();
@@ -228,6 +241,7 @@ std::string slurm_array_script(const SlurmOptions& o, int tasks, const fs::path&
   if (!o.mem.empty()) s << "#SBATCH --mem=" << o.mem << "\n";
   if (!o.account.empty()) s << "#SBATCH --account=" << o.account << "\n";
   for (const std::string& a : o.sbatch_args) s << "#SBATCH " << a << "\n";
+  if (!o.stalk_file.empty()) s << "export STALKLAB_STALK=" << shell_quote(o.stalk_file.string()) << "\n";
   // Each line of the tasks file: folder, done file, command line. A run whose done file exists (finished by an
   // earlier task) is skipped; one run's failure does not stop the next of the chunk; the task fails if any did.
   s << "set -u\n"
@@ -302,7 +316,7 @@ std::string slurm_dry_run(const std::vector<PoolJob>& jobs, const PoolOptions& p
                           const fs::path& slurm_dir) {
   const std::vector<std::size_t> todo = not_done(jobs, nullptr, pool);
   if (todo.empty()) return "# every run is finished: nothing to submit\n";
-  const Submission s = prepare(jobs, todo, pool, options, slurm_dir);
+  const Submission s = prepare(jobs, todo, task_executable(pool, slurm_dir, false), options, slurm_dir);
   std::string out = s.script + "\n# " + (fs::absolute(slurm_dir) / "tasks.txt").string() + " (" +
                     std::to_string(todo.size()) + " runs of " + std::to_string(jobs.size()) + "; the others are finished):\n";
   std::istringstream in(s.lines);
@@ -325,7 +339,7 @@ std::vector<PoolOutcome> run_pool_slurm(const std::vector<PoolJob>& jobs, const 
                                slurm_dir.parent_path().string() + ") or cancel it (stalklab jobs cancel ...), then "
                                "run the sweep again");
   }
-  const Submission sub = prepare(jobs, todo, pool, opt, slurm_dir);
+  const Submission sub = prepare(jobs, todo, task_executable(pool, slurm_dir, true), opt, slurm_dir);
   // The output folders exist before submission: Slurm does not create the --output folder, and tasks on other
   // nodes see the same tree.
   for (std::size_t i : todo) ensure_directory(jobs[i].folder);

@@ -9,6 +9,8 @@
 //   DIR/slurm/sbatch.sh    the array script (`#SBATCH --array=0-N`, the pass-through options); a task writes its
 //                          run's output to FOLDER/log.txt, as a local run does, and its own lines to
 //                          DIR/slurm/task_<job>_<index>.out
+//   DIR/slurm/stalklab     a copy of this program, made at submission: the tasks run it (the folder must be on a
+//                          filesystem the nodes share), so a rebuild while the job is queued changes no run
 //   DIR/slurm/job.json     the job id, the submission time and each task's runs, for `stalklab jobs`
 //
 // After submitting (`sbatch --parsable`), the engine polls `squeue` every `poll_s` (`sacct` for tasks squeue no
@@ -33,6 +35,9 @@ struct SlurmOptions {
   int runs_per_task = 1;                      // runs one array task runs one after the other (>= 1)
   double poll_s = 5.0;                        // seconds between squeue polls (> 0)
   std::string job_name = "stalklab-sweep";
+  // Exported to every task as STALKLAB_STALK ("" = where STALKLAB_STALK is unset here, the default stalk file
+  // when it exists, so that every node reads the stalk this machine would).
+  std::filesystem::path stalk_file;
 };
 
 // The text of a job array script for `tasks` array tasks whose run lines are in `tasks_file`; task output files
