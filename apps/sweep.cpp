@@ -285,7 +285,6 @@ std::vector<SweepPoint> expand_sweep(const SweepSpec& spec) {
 
 SweepReport run_sweep(const SweepSpec& spec, const SweepOptions& opt) {
   const fs::path out = opt.out;
-  ensure_directory(out / "points");
   const std::vector<SweepPoint> points = expand_sweep(spec);
   std::vector<PoolJob> jobs;
   for (const SweepPoint& p : points) {
@@ -385,6 +384,7 @@ SweepReport run_sweep(const SweepSpec& spec, const SweepOptions& opt) {
                 spec.repeats, how.c_str(), rep.results_csv.string().c_str());
     std::fflush(stdout);
   }
+  ensure_directory(out / "points");
   write_csv();
   if (slurm) run_pool_slurm(jobs, po, opt.slurm, out / "slurm");
   else run_pool(jobs, po);

@@ -167,5 +167,39 @@ TEST(CliCalibrate, TorqueFeedbackSettingsRunInTheirOrderAndDefaultToOn) {
   EXPECT_FALSE(off.torque_feedback);
 }
 
+TEST(CliSweep, EngineAndSlurmOptionsLandInTheirFields) {
+  CLI::App app;
+  SweepCli c;
+  add_sweep_options(&app, c);
+  parse(app, {"examples/sweeps/smoke.toml", "--engine", "slurm", "--dry-run", "--partition", "short", "--time",
+              "30:00", "--mem", "2G", "--account", "lab", "--sbatch-arg=--qos=low", "--sbatch-arg=--constraint=avx2",
+              "--runs-per-task", "4", "--poll-s", "2"});
+  EXPECT_EQ(c.options.engine, "slurm");
+  EXPECT_TRUE(c.options.dry_run);
+  EXPECT_EQ(c.options.slurm.partition, "short");
+  EXPECT_EQ(c.options.slurm.time, "30:00");
+  EXPECT_EQ(c.options.slurm.mem, "2G");
+  EXPECT_EQ(c.options.slurm.account, "lab");
+  EXPECT_EQ(c.options.slurm.sbatch_args, (std::vector<std::string>{"--qos=low", "--constraint=avx2"}));
+  EXPECT_EQ(c.options.slurm.runs_per_task, 4);
+  EXPECT_EQ(c.options.slurm.poll_s, 2.0);
+  CLI::App app2;
+  SweepCli plain;
+  add_sweep_options(&app2, plain);
+  parse(app2, {"examples/sweeps/smoke.toml"});
+  EXPECT_EQ(plain.options.engine, "local");
+  EXPECT_FALSE(plain.options.dry_run);
+  CLI::App app3;
+  SweepCli bad;
+  add_sweep_options(&app3, bad);
+  EXPECT_THROW(parse(app3, {"examples/sweeps/smoke.toml", "--engine", "pbs"}), CLI::ValidationError);
+  CLI::App app4;
+  JobsOptions cancel;
+  add_jobs_cancel_options(&app4, cancel);
+  parse(app4, {"examples", "--task", "1", "--task", "3"});
+  EXPECT_EQ(cancel.dir, "examples");
+  EXPECT_EQ(cancel.tasks, (std::vector<int>{1, 3}));
+}
+
 }  // namespace
 }  // namespace stalklab::app
