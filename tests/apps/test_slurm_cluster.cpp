@@ -5,20 +5,21 @@
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
-#include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "tests/apps/test_files.h"
+
 namespace {
 namespace fs = std::filesystem;
+using stalklab::test::read_text;
 
 const fs::path kSource = STALKLAB_SOURCE_DIR;
 const std::string kExe = STALKLAB_EXE;
@@ -39,17 +40,10 @@ Result sh(const std::string& cmd) {
   return r;
 }
 
-std::string read(const fs::path& f) {
-  std::ifstream in(f);
-  std::ostringstream os;
-  os << in.rdbuf();
-  return os.str();
-}
-
 // results.csv without the columns that differ between two runs of the same sweep by design: wall_s, and the
 // folder's parent (the --out folder); the rows otherwise (inputs, seeds, metrics, status, version) must agree.
 std::string comparable(const fs::path& csv) {
-  std::istringstream in(read(csv));
+  std::istringstream in(read_text(csv));
   std::string out;
   for (std::string line; std::getline(in, line);) {
     const auto folder = line.find_last_of(',');
@@ -77,15 +71,13 @@ TEST(SlurmCluster, SmokeSweepWithACancelledTaskResubmitsItAndMatchesTheLocalEngi
         << "Slurm is not installed here (" << b << " missing): scripts/setup.sh installs slurmctld, slurmd, "
            "slurm-client and munge from Debian's packages; see its output for why that failed";
   }
-  const fs::path dir = fs::temp_directory_path() / ("stalklab_slurm_cluster_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const fs::path dir = stalklab::test::fresh_dir("slurm_cluster");
   const std::string slurm_dir = (dir / "cluster").string();
   ::setenv("STALKLAB_SLURM_DIR", slurm_dir.c_str(), 1);
   ::setenv("SLURM_CONF", (dir / "cluster" / "slurm.conf").c_str(), 1);
   Cluster guard;
   const Result up = sh("bash '" + (kSource / "scripts/slurm-local.sh").string() + "' up");
-  ASSERT_EQ(up.status, 0) << up.output << read(dir / "cluster" / "slurmctld.log") << read(dir / "cluster" / "slurmd.log");
+  ASSERT_EQ(up.status, 0) << up.output << read_text(dir / "cluster" / "slurmctld.log") << read_text(dir / "cluster" / "slurmd.log");
 
   const std::string sweep = kExe + " sweep '" + (kSource / "examples/sweeps/smoke.toml").string() + "'";
   const fs::path out = dir / "slurm_out";
@@ -98,7 +90,7 @@ TEST(SlurmCluster, SmokeSweepWithACancelledTaskResubmitsItAndMatchesTheLocalEngi
   run.join();
   ASSERT_EQ(cancel.status, 0) << cancel.output;
   EXPECT_EQ(first.status, 4) << first.output;  // one run failed
-  const std::string csv1 = read(out / "results.csv");
+  const std::string csv1 = read_text(out / "results.csv");
   EXPECT_EQ(count(csv1, ",ok,"), 3) << csv1;
   EXPECT_EQ(count(csv1, ",failed,\"Slurm task "), 1) << csv1;
   const Result status = sh(kExe + " jobs status '" + out.string() + "'");
@@ -114,8 +106,8 @@ TEST(SlurmCluster, SmokeSweepWithACancelledTaskResubmitsItAndMatchesTheLocalEngi
   const Result here = sh(sweep + " --engine local -j 2 --out '" + local.string() + "'");
   EXPECT_EQ(here.status, 0) << here.output;
   EXPECT_EQ(comparable(out / "results.csv"), comparable(local / "results.csv"));
-  EXPECT_EQ(count(read(out / "results.csv"), ",ok,"), 4);
-  EXPECT_EQ(read(out / "summary.md"), read(local / "summary.md"));
+  EXPECT_EQ(count(read_text(out / "results.csv"), ",ok,"), 4);
+  EXPECT_EQ(read_text(out / "summary.md"), read_text(local / "summary.md"));
 
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::printf("slurm cluster test: %.1f s (first pass, rerun, local engine)\n", wall);

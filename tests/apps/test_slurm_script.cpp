@@ -2,33 +2,20 @@
 // array script, run here by bash as Slurm would run one task (SLURM_ARRAY_TASK_ID set; #SBATCH lines are comments).
 #include <gtest/gtest.h>
 
-#include <unistd.h>
-
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <string>
 
 #include "apps/slurm.h"
+#include "tests/apps/test_files.h"
 
 namespace stalklab::app {
 namespace {
 namespace fs = std::filesystem;
 
-fs::path fresh_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("stalklab_slurm_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
-
-std::string read(const fs::path& f) {
-  std::ifstream in(f);
-  std::ostringstream os;
-  os << in.rdbuf();
-  return os.str();
-}
+using test::fresh_dir;
+using test::read_text;
 
 TEST(SlurmStates, SqueueAndSacctLinesGiveOneStatePerArrayTask) {
   // squeue -h -r -t all -o '%i|%T'
@@ -74,7 +61,7 @@ int run_task(const fs::path& script, int index) {
 }
 
 TEST(SlurmScript, ArrayScriptCarriesThePassThroughOptionsAndATaskRunsItsLine) {
-  const fs::path root = fresh_dir("script");
+  const fs::path root = fresh_dir("slurm_script");
   SlurmOptions o;
   o.partition = "short";
   o.time = "10:00";
@@ -106,7 +93,7 @@ TEST(SlurmScript, ArrayScriptCarriesThePassThroughOptionsAndATaskRunsItsLine) {
 }
 
 TEST(SlurmScript, ChunksOfShortRunsSkipFinishedRunsAndCarryOnAfterAFailure) {
-  const fs::path root = fresh_dir("chunks");
+  const fs::path root = fresh_dir("slurm_chunks");
   SlurmOptions o;
   o.runs_per_task = 2;
   const fs::path count = root / "count.txt";
@@ -120,14 +107,14 @@ TEST(SlurmScript, ChunksOfShortRunsSkipFinishedRunsAndCarryOnAfterAFailure) {
   EXPECT_EQ(run_task(root / "sbatch.sh", 0), 1);  // the chunk failed, but its second run ran
   EXPECT_TRUE(fs::exists(jobs[1].done_file));
   EXPECT_EQ(run_task(root / "sbatch.sh", 1), 0);  // the last chunk holds one run
-  EXPECT_EQ(read(count), "b\nc\n");
+  EXPECT_EQ(read_text(count), "b\nc\n");
   EXPECT_EQ(run_task(root / "sbatch.sh", 1), 0);  // run again: finished before, not repeated
-  EXPECT_EQ(read(count), "b\nc\n");
-  EXPECT_NE(read(root / "sbatch.sh.1.out").find("finished before"), std::string::npos);
+  EXPECT_EQ(read_text(count), "b\nc\n");
+  EXPECT_NE(read_text(root / "sbatch.sh.1.out").find("finished before"), std::string::npos);
 }
 
 TEST(SlurmScript, DryRunListsOnlyTheUnfinishedRuns) {
-  const fs::path root = fresh_dir("dry");
+  const fs::path root = fresh_dir("slurm_dry");
   std::vector<PoolJob> jobs = {sh_job(root, "a", "true"), sh_job(root, "b", "true")};
   fs::create_directories(jobs[0].folder);
   std::ofstream(jobs[0].done_file) << "{}";
