@@ -138,11 +138,32 @@ std::string count_states(const std::map<int, std::string>& states, std::size_t t
   return out;
 }
 
-bool job_active(const std::string& job_id, std::size_t tasks) {
-  bool ok = false;
-  const auto states = task_states(job_id, tasks, ok);
-  if (!ok) throw std::runtime_error("squeue failed: cannot tell whether the earlier job " + job_id + " still runs");
-  return std::any_of(states.begin(), states.end(), [](const auto& s) { return slurm_state_active(s.second); });
+// Waits until no task of an earlier submission of this sweep may still run (the poller of that submission was
+// stopped; its job ran on). Returns at once when none is queued or running.
+void wait_for_earlier_job(const fs::path& slurm_dir, const SlurmOptions& opt, bool quiet) {
+  if (!file_exists(record_path(slurm_dir))) return;
+  const JobRecord before = read_record(slurm_dir);
+  std::string last;
+  for (bool first = true;; first = false) {
+    if (!first) std::this_thread::sleep_for(std::chrono::duration<double>(opt.poll_s));
+    bool ok = false;
+    const auto states = task_states(before.job_id, before.tasks.size(), ok);
+    if (!ok) {
+      if (first) throw std::runtime_error("squeue failed: cannot tell whether the earlier job " + before.job_id +
+                                          " of this sweep (" + record_path(slurm_dir).string() + ") still runs");
+      continue;
+    }
+    if (std::none_of(states.begin(), states.end(), [](const auto& st) { return slurm_state_active(st.second); }))
+      return;
+    const std::string counts = count_states(states, before.tasks.size());
+    if (!quiet && counts != last) {
+      std::fprintf(stderr, "  slurm: the earlier job %s of this sweep is still queued or running (%s): waiting for "
+                           "it before submitting the runs it leaves unfinished\n", before.job_id.c_str(),
+                   counts.c_str());
+      std::fflush(stderr);
+      last = counts;
+    }
+  }
 }
 
 // What one submission holds: the runs to do, grouped into tasks, and the files that describe them.
@@ -328,17 +349,10 @@ std::vector<PoolOutcome> run_pool_slurm(const std::vector<PoolJob>& jobs, const 
                                         const SlurmOptions& opt, const fs::path& slurm_dir) {
   if (!(opt.poll_s > 0.0)) throw std::invalid_argument("poll interval: must be > 0 s");
   std::vector<PoolOutcome> out(jobs.size());
+  wait_for_earlier_job(slurm_dir, opt, pool.quiet);  // its runs then count as finished before, or still to do
   const std::vector<std::size_t> todo = not_done(jobs, &out, pool);
   if (todo.empty()) return out;
   ensure_directory(slurm_dir);
-  if (file_exists(record_path(slurm_dir))) {
-    const JobRecord before = read_record(slurm_dir);
-    if (job_active(before.job_id, before.tasks.size()))
-      throw std::runtime_error("Slurm job " + before.job_id + " of this sweep (" + record_path(slurm_dir).string() +
-                               ") is still queued or running: wait for it (stalklab jobs status " +
-                               slurm_dir.parent_path().string() + ") or cancel it (stalklab jobs cancel ...), then "
-                               "run the sweep again");
-  }
   const Submission sub = prepare(jobs, todo, task_executable(pool, slurm_dir, true), opt, slurm_dir);
   // The output folders exist before submission: Slurm does not create the --output folder, and tasks on other
   // nodes see the same tree.

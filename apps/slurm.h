@@ -17,7 +17,8 @@
 // longer lists, where accounting is on) and prints a line when the counts change. A task that ends leaves its
 // runs finished (done file present) or failed (absent: cancelled, failed, timed out, out of memory, or a node
 // lost; the task's state and the end of the run's log are the error). Cancelled and failed tasks leave no record
-// of their own, so a rerun of the sweep finds them from the outputs and resubmits only those runs.
+// of their own, so a rerun of the sweep finds them from the outputs and resubmits only those runs (after waiting
+// for the earlier job if it is still queued or running, e.g. because the command that submitted it was stopped).
 #pragma once
 
 #include <filesystem>
@@ -61,8 +62,8 @@ bool slurm_state_active(const std::string& state);
 
 // The pool's contract on Slurm: runs the jobs that are not done yet as one job array, waits for it, calls
 // `pool.on_done` as each run ends (quiet, on_done are used; jobs and executable as in run_pool), and returns
-// one outcome per job. `slurm_dir` receives tasks.txt, sbatch.sh, job.json and the tasks' output. Refuses to
-// submit while an earlier job recorded there is still queued or running.
+// one outcome per job. `slurm_dir` receives tasks.txt, sbatch.sh, job.json and the tasks' output. While an
+// earlier job recorded there is still queued or running (its poller was stopped), waits for it first.
 std::vector<PoolOutcome> run_pool_slurm(const std::vector<PoolJob>& jobs, const PoolOptions& pool,
                                         const SlurmOptions& options, const std::filesystem::path& slurm_dir);
 
