@@ -228,6 +228,7 @@ int run_compare_command(const CompareOptions& opt) {
     if (!rows[i].ok) continue;
     try {
       rows[i].summary = nlohmann::json::parse(read_text(jobs[i].done_file));
+      refuse_invalid_run(rows[i].summary);
       if (stalk_source.empty()) stalk_source = rows[i].summary.value("stalk_source", "");
     } catch (const std::exception& e) {
       rows[i].ok = false;

@@ -89,6 +89,14 @@ std::string progress_text(const ProgressUpdate& u, bool terminal, int& tenths_pr
   return head + u.status + (f >= 1.0 ? std::string() : "  " + left) + "\n";
 }
 
+void refuse_invalid_run(const nlohmann::json& summary) {
+  if (!summary.is_object() || !summary.contains("status")) return;
+  const std::string status = summary["status"].is_string() ? summary["status"].get<std::string>() : "?";
+  if (status == "ok") return;
+  throw std::runtime_error("the run is not valid (status \"" + status + "\"): " +
+                           summary.value("message", std::string("no message")));
+}
+
 bool is_terminal(std::FILE* stream) { return stream && ::isatty(::fileno(stream)) == 1; }
 
 }  // namespace stalklab::app

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 namespace stalklab::app {
 
 void ensure_directory(const std::filesystem::path& dir);  // throws std::runtime_error naming the path
@@ -14,6 +16,11 @@ void write_file_atomic(const std::filesystem::path& path, const std::string& con
 // Renders a gnuplot script to PNG when gnuplot is installed; returns false (and says why in `why`) otherwise.
 bool run_gnuplot(const std::string& script, const std::filesystem::path& png, std::string& why);
 std::string format_duration(double seconds);
+
+// A run whose summary.json says it is no valid result (status "unstable": it went wrong and reports no metric)
+// is refused with its message, so that sweep, compare, calibrate and validate record it as a failed run instead of
+// reading a metric from it. A summary without a status is a valid one.
+void refuse_invalid_run(const nlohmann::json& summary);
 
 // Progress of a run, as a terminal and a log file each want it. On a terminal: a bar rewritten in place (a
 // carriage return first; a newline once done). Written to a file or a pipe (a compare's per-design log.txt, a

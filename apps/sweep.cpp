@@ -292,6 +292,7 @@ SweepReport run_sweep(const SweepSpec& spec, const SweepOptions& opt) {
       try {
         std::ifstream in(jobs[i].done_file);
         summary = nlohmann::json::parse(in);
+        refuse_invalid_run(summary);
         for (const std::string& m : spec.metrics) {
           if (!summary.contains(m)) {
             std::string keys;

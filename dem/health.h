@@ -24,11 +24,12 @@ struct HealthSettings {
   // Largest move of a particle in one step, as a fraction of its radius (|v| dt <= f r).
   double max_step_fraction = 0.5;
   // The domain: the initial particles' bounding box grown on every side by this many times its largest side,
-  // and by at least kMinDomainMargin. A particle beyond it has been flung out of the run.
+  // and by at least kMinDomainMargin. A fragment cut free may fly off at a few m/s (or fall with the fruit), but
+  // in a run of tenths of a second it stays well inside a metre; a particle beyond has been flung out.
   double domain_factor = 10.0;
   void validate() const;
 };
-inline constexpr double kMinDomainMargin = 0.1;  // [m]
+inline constexpr double kMinDomainMargin = 1.0;  // [m]
 
 struct HealthDomain {
   Vec3 lo, hi;                          // [m]

@@ -98,6 +98,7 @@ BendResult run_bend(const BendSpec& spec, const BendProgress& progress, const St
 nlohmann::json BendResult::summary(const BendSpec& spec) const {
   nlohmann::json j;
   j["test"] = "three_point_bending";
+  j["status"] = "ok";  // a run that went unstable writes "unstable" and no metric (apps/protocol_output.h)
   j["F_max_N"] = f_max;
   j["deflection_at_F_max_m"] = deflection_at_f_max;
   j["sigma_c_Pa"] = sigma_c;

@@ -485,6 +485,7 @@ nlohmann::json PickingResult::summary(const PickingSpec& spec) const {
   auto opt = [](bool has, double v) { return has ? json(v) : json(nullptr); };
   json j;
   j["test"] = "picking";
+  j["status"] = "ok";  // a run that went unstable writes "unstable" and no metric (apps/protocol_output.h)
   j["design"] = spec.name;
   j["description"] = spec.description;
   j["design_file"] = spec.source.empty() ? json(nullptr) : json(spec.source);

@@ -165,6 +165,7 @@ ShearResult run_shear(const ShearSpec& spec, const ShearObserver& observer) {
 nlohmann::json ShearResult::summary(const ShearSpec& spec) const {
   nlohmann::json j;
   j["test"] = "shear";
+  j["status"] = "ok";  // a run that went unstable writes "unstable" and no metric (apps/protocol_output.h)
   j["F_max_N"] = f_max;
   j["F_max_raw_N"] = f_max_raw;
   j["travel_at_F_max_raw_m"] = travel_at_f_max_raw;

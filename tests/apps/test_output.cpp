@@ -41,5 +41,17 @@ TEST(Progress, ASecondRunInTheSameProcessStartsItsTenthsAgain) {
   EXPECT_TRUE(progress_text({0.05, 1.0, "b"}, false, tenths).empty());
 }
 
+TEST(RunStatus, AnUnstableRunIsRefusedWithItsMessageAndAValidOneIsRead) {
+  EXPECT_NO_THROW(refuse_invalid_run(nlohmann::json{{"status", "ok"}, {"F_max_N", 1.0}}));
+  EXPECT_NO_THROW(refuse_invalid_run(nlohmann::json{{"F_max_N", 1.0}}));  // written before the status existed
+  try {
+    refuse_invalid_run(nlohmann::json{{"status", "unstable"}, {"message", "particle 3 left the domain"}});
+    ADD_FAILURE() << "an unstable run was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("unstable"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("particle 3 left the domain"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace stalklab::app

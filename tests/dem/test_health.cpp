@@ -63,7 +63,7 @@ TEST(Health, AParticleFasterThanHalfItsRadiusPerStepStopsTheRun) {
 TEST(Health, AParticleLeavingTheDomainStopsTheRun) {
   Simulation sim = bonded_pair();
   sim.initialize();
-  sim.state().position[1] = {5.0, 0, 0};  // flung 5 m away (the domain: the box grown by 0.1 m at least)
+  sim.state().position[1] = {5.0, 0, 0};  // flung 5 m away (the domain: the box grown by 1 m at least)
   const std::string m = message_of(sim, 5);
   EXPECT_NE(m.find("particle 1 left the domain"), std::string::npos) << m;
 }
