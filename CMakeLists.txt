@@ -67,6 +67,17 @@ endif()
 target_compile_options(stalklab_options INTERFACE $<$<CONFIG:Release,RelWithDebInfo>:-O3> ${stalklab_fp_contract} -fno-math-errno -fno-trapping-math)
 target_include_directories(stalklab_options INTERFACE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(stalklab_options INTERFACE STALKLAB_VERSION="${PROJECT_VERSION}")
+# The portable settings for the second, portable copy of the engine that every build compiles beside the native
+# one (dem/CMakeLists.txt), so that the pinned state hash (tests/dem/test_determinism.cpp) is checked in every
+# build, not only in a -DSTALKLAB_PORTABLE=ON one.
+if(NOT STALKLAB_PORTABLE)
+  add_library(stalklab_portable_options INTERFACE)
+  target_compile_options(stalklab_portable_options INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wno-unknown-pragmas
+    $<$<CXX_COMPILER_ID:GNU>:-Wno-uninitialized -Wno-maybe-uninitialized>
+    $<$<CONFIG:Release,RelWithDebInfo>:-O3> -ffp-contract=off -fno-math-errno -fno-trapping-math)
+  target_include_directories(stalklab_portable_options INTERFACE ${PROJECT_SOURCE_DIR})
+  target_compile_definitions(stalklab_portable_options INTERFACE STALKLAB_PORTABLE STALKLAB_VERSION="${PROJECT_VERSION}")
+endif()
 
 add_subdirectory(config)     # the TOML reader of tool, stalk, design and sweep files
 add_subdirectory(geometry)   # dem uses it for particle–mesh contact

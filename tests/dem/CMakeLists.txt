@@ -7,3 +7,10 @@ stalklab_add_test(test_dem_mesh_contact SOURCES test_mesh_contact.cpp LIBS stalk
 stalklab_add_test(test_dem_health SOURCES test_health.cpp LIBS stalklab::dem stalklab::lab)
 stalklab_add_test(test_dem_state SOURCES test_state.cpp LIBS stalklab::dem stalklab::geometry)
 stalklab_add_test(test_dem_determinism SOURCES test_determinism.cpp LIBS stalklab::dem)
+# The pinned state hash, checked in every build against the portable copy of the engine (dem/CMakeLists.txt).
+if(TARGET stalklab_dem_portable)
+  add_executable(test_dem_determinism_portable test_determinism.cpp)
+  target_link_libraries(test_dem_determinism_portable PRIVATE stalklab_dem_portable GTest::gtest_main)
+  gtest_discover_tests(test_dem_determinism_portable DISCOVERY_MODE PRE_TEST TEST_PREFIX "portable_build."
+                       PROPERTIES LABELS fast WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+endif()

@@ -1,8 +1,8 @@
 // A regression net for the physics (cf. Box2D's test/test_determinism.c): the state hash of a short bonded-stalk
 // run with contact is the same on 1, 2 and 3 threads in every build, and in the portable build
-// (-DSTALKLAB_PORTABLE=ON: no -march, -ffp-contract=off, the scalar bond law) it is pinned. Other builds round
-// differently (FMA contraction, the vector kernel's width), so there the pinned value is not checked and the test
-// reports itself skipped. A change that moves the physics updates kPinnedPortableHash on purpose, in its own
+// (no -march, -ffp-contract=off, the scalar bond law) it is pinned. Every build compiles this file twice: natively
+// (the thread-count check) and against the portable copy of the engine (test_dem_determinism_portable, which also
+// checks the pinned value). A change that moves the physics updates kPinnedPortableHash on purpose, in its own
 // commit that says why.
 #include <gtest/gtest.h>
 #include <omp.h>
@@ -95,18 +95,16 @@ TEST(Determinism, PressedStalkGivesTheSameStateHashOnOneTwoAndThreeThreads) {
               o[0].breaks, o[0].touching_bonded_pairs);
 }
 
+#if defined(STALKLAB_PORTABLE)
+// Compiled only into the portable test binary (test_dem_determinism_portable, built in every build) and into a
+// -DSTALKLAB_PORTABLE=ON build: other builds round differently, so there the value would not hold.
 TEST(Determinism, PortableBuildReproducesThePinnedStateHash) {
   const std::uint64_t hash = outcomes()[0].hash;
-#if defined(STALKLAB_PORTABLE)
   EXPECT_EQ(hash, kPinnedPortableHash)
       << "the physics moved: this run's state hash is 0x" << std::hex << hash << ". If the change is meant to move "
       << "it, update kPinnedPortableHash in a commit of its own that says why.";
-#else
-  GTEST_SKIP() << "the pinned state hash holds only in the portable build (cmake -DSTALKLAB_PORTABLE=ON: no -march, "
-               << "-ffp-contract=off, the scalar bond law); this build's hash is 0x" << std::hex << hash
-               << " (the thread-count check runs in every build)";
-#endif
 }
+#endif
 
 }  // namespace
 }  // namespace stalklab::dem
