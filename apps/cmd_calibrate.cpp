@@ -20,6 +20,7 @@
 #include "lab/bend_test.h"
 #include "lab/calibration_workflow.h"
 #include "lab/shear_test.h"
+#include "common/units.h"
 
 namespace stalklab::app {
 namespace fs = std::filesystem;
@@ -47,7 +48,7 @@ std::vector<std::string> run_args(const lab::RunRequest& q, const dem::StalkSpec
     a.insert(a.end(), {"--rind-thickness-mm", num(stalk.rind_thickness * 1e3), "--rind-stiffness-factor",
                        num(stalk.rind_stiffness_factor), "--rind-strength-factor", num(stalk.rind_strength_factor)});
   if (stalk.has_axial_bonds())
-    a.insert(a.end(), {"--axial-bond-angle-deg", num(stalk.axial_bond_angle * 180.0 / dem::kPi),
+    a.insert(a.end(), {"--axial-bond-angle-deg", num(units::degrees(stalk.axial_bond_angle)),
                        "--axial-stiffness-factor", num(stalk.axial_normal_stiffness_factor), "--axial-strength-factor",
                        num(stalk.axial_tensile_strength_factor)});
   if (stalk.has_fine_zone())

@@ -16,6 +16,7 @@ inline constexpr double kPi = std::numbers::pi;
 inline constexpr double kDegree = kPi / 180.0;   // [rad] one degree
 inline constexpr double kMm = 1e-3;              // [m] one millimetre (also [m/s] per mm/s)
 inline constexpr double kPerMm = 1e3;            // [1/m] millimetres per metre
+inline constexpr double kDegreesPerRadian = 180.0 / kPi;
 
 constexpr double radians(double degrees_value) { return degrees_value * kPi / 180.0; }
 constexpr double degrees(double radians_value) { return radians_value * 180.0 / kPi; }

@@ -24,6 +24,7 @@
 
 #include <Eigen/Core>
 #include <toml++/toml.h>
+#include "common/units.h"
 
 namespace stalklab::config {
 
@@ -41,7 +42,7 @@ struct Unit {
 };
 using UnitFamily = std::vector<Unit>;  // the spellings of one kind of quantity; first entry: the SI one
 
-inline constexpr double kDegree = std::numbers::pi / 180.0;  // [rad per deg]
+inline constexpr double kDegree = units::kDegree;  // [rad per deg]
 inline const UnitFamily kLength{{"", 1.0, "m"}, {"_mm", 1e-3, "mm"}};
 inline const UnitFamily kSpeed{{"", 1.0, "m/s"}, {"_mm_per_s", 1e-3, "mm/s"}};
 inline const UnitFamily kAcceleration{{"", 1.0, "m/s^2"}, {"_mm_per_s2", 1e-3, "mm/s^2"}};

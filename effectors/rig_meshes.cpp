@@ -129,7 +129,7 @@ std::vector<RigMesh> make_rig_meshes(const RigMeshParams& p, const std::vector<s
   const auto wanted = [&](const std::string& n) {
     return only.empty() || std::find(only.begin(), only.end(), n) != only.end();
   };
-  const double deg = 180.0 / std::numbers::pi;
+  const double deg = units::kDegreesPerRadian;
   std::vector<RigMesh> out;
   const auto add = [&](std::string name, std::string description, geometry::TriangleMesh mesh) {
     mesh.set_source("generated:" + name);

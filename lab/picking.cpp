@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "lab/shear_test.h"
+#include "common/units.h"
 
 namespace stalklab::lab {
 namespace {
@@ -271,7 +272,7 @@ class PickingRun {
     f.gravity = Eigen::Vector3d(-spec_.gravity, 0.0, 0.0);
     f.world_from_fruit = geometry::RigidTransform::from_translation(fruit_centre_now());
     if (!(f.attach_stiffness > 0.0))
-      f.attach_stiffness = spec_.stalk.bond.normal_stiffness * 3.14159265358979323846 * spec_.stalk.bond.radius *
+      f.attach_stiffness = spec_.stalk.bond.normal_stiffness * units::kPi * spec_.stalk.bond.radius *
                            spec_.stalk.bond.radius;
     fruit_ = std::make_shared<effectors::FruitBody>(f);
     for (int i : attached_) s_.external_force[i] = dem::Vec3{};

@@ -13,6 +13,7 @@
 
 #include "config/reader.h"
 #include "dem/constants.h"
+#include "common/units.h"
 
 namespace stalklab::lab {
 namespace fs = std::filesystem;
@@ -149,13 +150,13 @@ StalkParameters read_stalk_file(const Reader& top, const StalkParameters& base) 
     if (p.spec.rind_thickness < 0.0) p.spec.rind_thickness = 0.0;
   }
   if (const std::optional<Reader>& r = axial) {
-    double deg = p.spec.axial_bond_angle * 180.0 / dem::kPi;
+    double deg = units::degrees(p.spec.axial_bond_angle);
     read_number(*r, {"angle_deg", 1.0, "0 (none) or 0 < angle < 90 deg", -1e-300}, deg);
     read_number(*r, {"normal_stiffness_factor", 1.0, "0 < factor < 1000", 0.0}, p.spec.axial_normal_stiffness_factor);
     read_number(*r, {"tensile_strength_factor", 1.0, "0 < factor < 1000", 0.0}, p.spec.axial_tensile_strength_factor);
     r->finish();
     if (!(deg < 90.0)) r->fail("angle_deg", "out of range (valid: 0 (none) or 0 < angle < 90 deg)");
-    p.spec.axial_bond_angle = std::max(0.0, deg) * dem::kPi / 180.0;
+    p.spec.axial_bond_angle = units::radians(std::max(0.0, deg));
   }
   if (bond_feedback_off) {
     dem::BondParams off = p.spec.bond;
@@ -234,7 +235,7 @@ std::string to_stalk_toml(const StalkParameters& p, const std::string& header_co
   }
   if (s.has_axial_bonds()) {
     os << "\n[axial]  # fibre bonds within angle_deg of the stalk axis: factors on k_n and sigma_max\n"
-       << "angle_deg = " << full(s.axial_bond_angle * 180.0 / dem::kPi) << "\n"
+       << "angle_deg = " << full(units::degrees(s.axial_bond_angle)) << "\n"
        << "normal_stiffness_factor = " << full(s.axial_normal_stiffness_factor) << "\n"
        << "tensile_strength_factor = " << full(s.axial_tensile_strength_factor) << "\n";
   }

@@ -11,6 +11,7 @@
 #include "geometry/mesh_generators.h"
 #include "geometry/mesh_loader.h"
 #include "tests/effectors/effectors_test_util.h"
+#include "common/units.h"
 
 namespace stalklab::effectors {
 namespace {
@@ -101,7 +102,7 @@ TEST(ToolToml, ScissorBladeTurnsAboutItsPivot) {
   }
   // Closes 45 deg: the edge centre (12 mm from the pivot) goes from +30 deg to -15 deg about x.
   const dem::MeshMotion end = mesh_motion_at(scissor.spec.kinematics, scissor.spec.tool_from_mesh, 10.0);
-  const double deg = std::numbers::pi / 180.0;
+  const double deg = units::kDegree;
   EXPECT_LE((end.world_from_mesh.translation - (pivot + 12e-3 * Eigen::Vector3d(0, std::cos(15 * deg),
                                                                               -std::sin(15 * deg))))
                 .norm(),
@@ -140,7 +141,7 @@ TEST(ToolToml, CutterBladeGeneratorsLoadAndBuild) {
     EXPECT_TRUE(tool.report.consistently_wound()) << tool.report.summary();
     EXPECT_EQ(tool.report.n_degenerate, 0) << tool.report.summary();
   }
-  const double deg = std::numbers::pi / 180.0;
+  const double deg = units::kDegree;
   const auto generator = [](const std::string& keys) {
     return std::get<MeshGenerator>(parse_tool_toml("[mesh]\n" + keys, "cut.toml", ".").mesh);
   };

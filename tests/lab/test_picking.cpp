@@ -11,6 +11,7 @@
 
 #include "lab/design_file.h"
 #include "lab/picking.h"
+#include "common/units.h"
 
 namespace stalklab::lab {
 namespace {
@@ -281,7 +282,7 @@ TEST(DesignFile, TheBundledDesignsLoadAndTheOverridesApply) {
     // A wedge override reaches both blades of the pair; a sliding angle has nothing to apply to.
     Design w = d;
     DesignOverrides o;
-    o.wedge_angle = 40.0 * 3.14159265358979323846 / 180.0;
+    o.wedge_angle = units::radians(40.0);
     apply_overrides(w, o);
     for (const auto& t : w.spec.tools) {
       const auto& gen = std::get<effectors::MeshGenerator>(t.mesh);
