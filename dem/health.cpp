@@ -50,12 +50,18 @@ std::optional<HealthProblem> find_health_problem(const Model& model, const State
     p.time = s.time;
     p.particle = i;
     std::ostringstream what, cause;
-    if (!finite(s.force[i]) || !finite(s.position[i]) || !finite(s.velocity[i])) {
+    const Vec3 &x = s.position[i], &v = s.velocity[i], &fo = s.force[i];
+    const bool overflow = !std::isfinite(x.x + x.y + x.z + v.x + v.y + v.z + fo.x + fo.y + fo.z);
+    if (!finite(fo) || !finite(x) || !finite(v)) {
       what << "particle " << i << " has a non-finite " << (!finite(s.force[i]) ? "force " + text(s.force[i])
                                                           : !finite(s.position[i]) ? "position " + text(s.position[i])
                                                                                    : "velocity " + text(s.velocity[i]));
       cause << "a force law met a degenerate configuration (two particles at one point, a zero-length bond) or the "
                "run had already diverged; check the inputs and the time step";
+    } else if (overflow) {
+      what << "particle " << i << " has a position, velocity or force near the largest double: position "
+           << text(x) << " m, velocity " << text(v) << " m/s, force " << text(fo) << " N";
+      cause << "the run diverged; check the time step and the stiffnesses";
     } else if (!domain.contains(s.position[i])) {
       what << "particle " << i << " left the domain: at " << text(s.position[i]) << " m, outside "
            << text(domain.lo) << " to " << text(domain.hi) << " m";

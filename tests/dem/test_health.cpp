@@ -50,6 +50,19 @@ TEST(Health, ANonFiniteForceStopsTheRunAtOnce) {
   EXPECT_NE(m.find("likely cause"), std::string::npos) << m;
 }
 
+TEST(Health, ValuesNearTheLargestDoubleAreNamedAsSuch) {
+  Simulation sim = bonded_pair();
+  sim.initialize();
+  State s = sim.state();
+  s.position[0] = {1e308, 1e308, 0};  // finite each, their sum is not (a step would turn the bond force to NaN)
+  HealthSettings hs;
+  const HealthDomain everywhere{{-1.7e308, -1.7e308, -1.7e308}, {1.7e308, 1.7e308, 1.7e308}};  // none to leave
+  const auto p = find_health_problem(sim.model(), s, sim.dt(), everywhere, hs);
+  ASSERT_TRUE(p.has_value());
+  EXPECT_EQ(p->particle, 0);
+  EXPECT_NE(p->what.find("near the largest double"), std::string::npos) << p->what;
+}
+
 TEST(Health, AParticleFasterThanHalfItsRadiusPerStepStopsTheRun) {
   Simulation sim = bonded_pair();
   sim.initialize();
