@@ -187,7 +187,6 @@ void add_pick_options(CLI::App* cmd, PickCli& c) {
   FieldOptions<lab::DesignOverrides>& f = c.overrides;
   // Angles given here are multiplied by one degree (the form the design overrides were always computed with).
   constexpr auto deg = [](double v) { return v * units::kDegree; };
-  constexpr auto si = [](double v) { return v; };
   cmd->add_option("design", o.design, "design file (TOML; see examples/designs/; default: the bundled "
                                       "straight_push.toml)")->check(CLI::ExistingFile);
   cmd->add_option("--design", o.design, "the same as the positional design file (for sweep files)")
@@ -204,11 +203,12 @@ void add_pick_options(CLI::App* cmd, PickCli& c) {
   f.override_value<double>(cmd, "--blade-speed-mm-per-s", units::mm, STALKLAB_FIELD(blade_speed),
                            "peak speed of the lead cutter at the stalk [mm/s]; all cutters scaled alike")
       ->check(CLI::PositiveNumber);
-  f.override_value<double>(cmd, "--grip-force-n", si, STALKLAB_FIELD(grip_force), "the gripper's force limit [N]")
+  f.override_value<double>(cmd, "--grip-force-n", kSi.to_si, STALKLAB_FIELD(grip_force),
+                           "the gripper's force limit [N]")
       ->check(CLI::PositiveNumber);
   f.override_value<double>(cmd, "--particle-radius-mm", units::mm, STALKLAB_FIELD(particle_radius),
                            "stalk particle radius [mm] (bonds scaled with it)")->check(CLI::Range(0.05, 2.0));
-  f.override_value<std::uint64_t>(cmd, "--seed", si, STALKLAB_FIELD(seed), "packing seed");
+  f.override_value<std::uint64_t>(cmd, "--seed", kSi.to_si, STALKLAB_FIELD(seed), "packing seed");
   add_frame_options(cmd, o.frames);
 }
 
