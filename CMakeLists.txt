@@ -85,6 +85,7 @@ add_subdirectory(dem)
 add_subdirectory(render)     # headless frames, snapshots, VTK export (reads dem and geometry, never writes physics)
 add_subdirectory(effectors)
 add_subdirectory(lab)
+add_subdirectory(gap)        # the sim-to-real gap diagnosis (bench data, curve features, statistics)
 add_subdirectory(bench)
 add_subdirectory(apps)
 

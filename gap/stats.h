@@ -18,7 +18,7 @@ struct Interval {
 
 // Percentile bootstrap of the mean over samples (Efron & Tibshirani 1993, ch. 13). n < 2: [x, x].
 Interval bootstrap_mean(const std::vector<double>& x, int resamples, std::uint64_t seed, double level = 0.95);
-// Of any statistic of a resample (given the resampled indices).
+// Of any statistic of a resample (given the resampled indices): stat(const std::vector<std::size_t>&) -> double.
 template <class Statistic>
 Interval bootstrap(std::size_t n, const Statistic& stat, int resamples, std::uint64_t seed, double level = 0.95);
 

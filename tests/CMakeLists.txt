@@ -22,6 +22,7 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/geometry/CMakeLists.txt)
 endif()
 add_subdirectory(effectors)
 add_subdirectory(lab)
+add_subdirectory(gap)
 add_subdirectory(apps)
 add_subdirectory(render)
 
