@@ -1,6 +1,7 @@
 # stalklab::gap — the sim-to-real gap diagnosis: bench data (manifest, curve formats), curve features and phases,
 # and the statistics that compare measured and simulated samples.
 add_library(stalklab_gap
+  dataset.cpp
   stats.cpp)
 add_library(stalklab::gap ALIAS stalklab_gap)
 target_link_libraries(stalklab_gap PRIVATE stalklab::options)

@@ -3,19 +3,24 @@
 // Manifest (CSV, lines starting with # are comments, the first other line is the header): one row per sample with
 // at least `sample`, `test` (bend | shear) and either `file` (a curve, relative to the manifest) or a scalar result
 // (`F_max_N`, `sigma_c_MPa`). Optional metadata: `diameter_mm`, `span_mm`, `speed_mm_per_s`, `length_mm`; a sample
-// without one gets the protocol default and the filled key is listed in Sample::filled and Dataset::warnings.
+// without one gets the protocol default and the filled key is listed in Sample::filled and Dataset::warnings
+// (span_mm for bending samples only; a shear sample gets the default span silently, nothing of it reads it).
 // Every other column is a covariate: numeric when every non-empty value parses as a number, else a group label
-// (a batch, a position on the plant). Empty cells are missing values.
+// (a batch, a position on the plant). Empty cells are missing values, and so are NA, N/A and NaN.
+// Cells may be double-quoted (RFC 4180: a quoted cell may hold commas, "" is a quote).
 //
 // Curve files (load_curve detects the format):
 // - two-column CSV with units in the header: `displacement_mm,force_N`, `Displacement (mm),Force (N)`,
-//   `extension [in],load [lbf]`; displacement units mm, m, um, in; force units N, kN, mN, gf/g, kgf/kg, lbf;
+//   `extension [in],load [lbf]`; displacement units mm, cm, m, um/µm, in; force units N, kN, mN, gf/g, kgf/kg, lbf;
 //   the displacement column is the one whose name says displacement/extension/deflection/distance/position/travel,
 //   else the first;
 // - texture-analyser exports (Stable Micro Systems Exponent style): any header lines, then a row naming columns
 //   among Force, Distance, Time with units in brackets or parentheses, tab or comma separated, optional units row;
 // - Instron Bluehill raw CSV: `General : ...` / `Specimen notes : ...` header lines, then `Time,Extension,Load`,
 //   a units row such as `(s),(mm),(N)`, and quoted numbers.
+// In every format, lines starting with # are comments. Values are converted to SI; the force is flipped when the
+// loading part (up to the largest |F|) is mostly negative (tension-positive exports), and the displacement is
+// the travel from the first point, increasing towards the peak.
 // Malformed input throws DataError with FILE:LINE and what would be valid.
 #pragma once
 
@@ -48,7 +53,7 @@ struct Sample {
   std::string id;
   TestKind test = TestKind::kBend;
   std::optional<Curve> curve;        // from `file`
-  std::optional<double> f_max;       // [N] scalar result (F_max_N), or from the curve's peak when only a curve
+  std::optional<double> f_max;       // [N] scalar result (F_max_N); empty with only a curve (its peak is used)
   std::optional<double> sigma_c;     // [Pa] scalar result (sigma_c_MPa)
   double diameter = 0.0;             // [m]
   double span = 0.0;                 // [m] bending support span
