@@ -2,6 +2,7 @@
 # and the statistics that compare measured and simulated samples.
 add_library(stalklab_gap
   dataset.cpp
+  features.cpp
   stats.cpp)
 add_library(stalklab::gap ALIAS stalklab_gap)
 target_link_libraries(stalklab_gap PRIVATE stalklab::options)

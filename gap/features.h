@@ -10,8 +10,13 @@
 //   pre-peak  from the window's end to the peak region's start (the curve bends over: damage)
 //   peak      the points with F >= peak_band * F_max around the maximum
 //   post-peak after the peak region to the end (softening, secondary peaks)
+//   (the elastic phase runs from the toe end; the fitted window lies inside it)
 // Secondary peaks: local maxima after the peak region whose prominence (height above the higher of the two
 // minima to the neighbouring higher peaks or the curve's ends) is >= min_prominence * F_max.
+// Energies: trapezoid rule on the corrected curve, pre-peak from the corrected zero (toe points before it left
+// out) to the peak index. Noise: residuals about the 11-point local line over the loading part before the peak
+// region (the whole curve when that is short), read as AR(1) noise: the line's own filtering is undone, so
+// noise_sd and noise_ar1 are those of the noise itself (|rho| clamped at 0.9).
 #pragma once
 
 #include <cstddef>
