@@ -9,6 +9,8 @@
 #include <numeric>
 #include <stdexcept>
 
+#include "common/ranks.h"
+
 namespace stalklab::gap {
 namespace {
 
@@ -25,22 +27,6 @@ double mean(const std::vector<double>& x) {
 template <class T>
 void shuffle(std::vector<T>& v, std::mt19937_64& rng) {
   for (std::size_t i = v.size(); i > 1; --i) std::swap(v[i - 1], v[detail::uniform_index(rng, i)]);
-}
-
-// Ranks 1..n, tied values sharing the mean of their ranks.
-std::vector<double> average_ranks(const std::vector<double>& v) {
-  std::vector<std::size_t> order(v.size());
-  std::iota(order.begin(), order.end(), std::size_t{0});
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return v[a] < v[b]; });
-  std::vector<double> r(v.size());
-  for (std::size_t i = 0; i < order.size();) {
-    std::size_t j = i;
-    while (j + 1 < order.size() && v[order[j + 1]] == v[order[i]]) ++j;
-    const double mean_rank = 0.5 * static_cast<double>(i + j) + 1.0;
-    for (std::size_t k = i; k <= j; ++k) r[order[k]] = mean_rank;
-    i = j + 1;
-  }
-  return r;
 }
 
 // Deviations from the mean; their Pearson correlation is invariant under permutation of one of them.
@@ -150,17 +136,7 @@ Interval block_bootstrap_mean(const std::vector<double>& series, int resamples, 
   return detail::percentile_interval(std::move(replicates), estimate, level);
 }
 
-double spearman(const std::vector<double>& x, const std::vector<double>& y) {
-  if (x.size() != y.size())
-    throw std::invalid_argument("spearman: samples of different lengths (" + std::to_string(x.size()) + " and " +
-                                std::to_string(y.size()) + ")");
-  if (x.size() < 2) return kNaN;
-  // Pearson's correlation of the average ranks (Spearman 1904; with ties, Kendall & Gibbons 1990, ch. 3).
-  const std::vector<double> rx = centred(average_ranks(x)), ry = centred(average_ranks(y));
-  const double sxx = dot(rx, rx), syy = dot(ry, ry);
-  if (sxx == 0.0 || syy == 0.0) return kNaN;
-  return dot(rx, ry) / std::sqrt(sxx * syy);
-}
+double spearman(const std::vector<double>& x, const std::vector<double>& y) { return ranks::spearman(x, y); }
 
 PermutationTest permutation_spearman(const std::vector<double>& x, const std::vector<double>& y, int permutations,
                                      std::uint64_t seed) {
@@ -181,8 +157,8 @@ PermutationTest permutation_spearman(const std::vector<double>& x, const std::ve
   out.statistic = rho;
   // Under H0 (y independent of x) every pairing of the ranks is equally likely (Pitman 1937); the p-value
   // counts the observed pairing among the permutations (Phipson & Smyth 2010).
-  const std::vector<double> rx = centred(average_ranks(xs));
-  std::vector<double> ry = centred(average_ranks(ys));
+  const std::vector<double> rx = centred(ranks::average(xs));
+  std::vector<double> ry = centred(ranks::average(ys));
   const double norm = std::sqrt(dot(rx, rx) * dot(ry, ry));
   std::mt19937_64 rng(seed);
   int extreme = 0;

@@ -6,6 +6,7 @@
 #include <numeric>
 #include <stdexcept>
 
+#include "common/ranks.h"
 #include "lab/design_table.h"
 
 namespace stalklab::lab {
@@ -19,21 +20,6 @@ double level(const DesignTable& levels, const std::string& column, double code) 
     if (codes[r] == code) return values[r];
   throw DesignTableError(levels.source + ": no level with code " + std::to_string(code) + " for " + column +
                          " (valid codes: -1, 0, 1)");
-}
-
-std::vector<double> ranks(const std::vector<double>& v) {
-  std::vector<std::size_t> order(v.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return v[a] < v[b]; });
-  std::vector<double> r(v.size());
-  for (std::size_t i = 0; i < order.size();) {
-    std::size_t j = i;
-    while (j + 1 < order.size() && v[order[j + 1]] == v[order[i]]) ++j;
-    const double mean_rank = 0.5 * static_cast<double>(i + j) + 1.0;
-    for (std::size_t k = i; k <= j; ++k) r[order[k]] = mean_rank;
-    i = j + 1;
-  }
-  return r;
 }
 
 }  // namespace
@@ -114,20 +100,6 @@ ShearSpec crosscheck_shear_spec(const CrosscheckPoint& p, const CrosscheckSettin
   return spec;
 }
 
-double spearman(const std::vector<double>& a, const std::vector<double>& b) {
-  if (a.size() != b.size()) throw std::invalid_argument("spearman: samples of different lengths");
-  const std::size_t n = a.size();
-  if (n < 2) return std::numeric_limits<double>::quiet_NaN();
-  const std::vector<double> ra = ranks(a), rb = ranks(b);
-  const double mean = 0.5 * static_cast<double>(n + 1);
-  double sab = 0, saa = 0, sbb = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    sab += (ra[i] - mean) * (rb[i] - mean);
-    saa += (ra[i] - mean) * (ra[i] - mean);
-    sbb += (rb[i] - mean) * (rb[i] - mean);
-  }
-  if (saa == 0.0 || sbb == 0.0) return std::numeric_limits<double>::quiet_NaN();
-  return sab / std::sqrt(saa * sbb);
-}
+double spearman(const std::vector<double>& a, const std::vector<double>& b) { return ranks::spearman(a, b); }
 
 }  // namespace stalklab::lab
