@@ -233,26 +233,26 @@ bool names_displacement(std::string_view column) {
 
 char delimiter_of(std::string_view line) { return line.find('\t') != std::string_view::npos ? '\t' : ','; }
 
-// A data row: at least two cells, every non-empty one a number.
-bool is_numeric_row(const std::vector<std::string>& cells) {
-  int numbers = 0;
+// Whether a row holds at least `at_least` non-empty cells and every non-empty cell passes `is`.
+template <class Predicate>
+bool every_cell(const std::vector<std::string>& cells, Predicate is, int at_least) {
+  int count = 0;
   for (const std::string& c : cells) {
     if (c.empty()) continue;
-    if (!parse_number(c)) return false;
-    ++numbers;
+    if (!is(c)) return false;
+    ++count;
   }
-  return numbers >= 2;
+  return count >= at_least;
+}
+
+// A data row: at least two numbers and nothing else.
+bool is_numeric_row(const std::vector<std::string>& cells) {
+  return every_cell(cells, [](const std::string& c) { return parse_number(c).has_value(); }, 2);
 }
 
 // A row of units below the header (Bluehill's `(s),(mm),(N)`): every non-empty cell a unit.
 bool is_units_row(const std::vector<std::string>& cells) {
-  int units_found = 0;
-  for (const std::string& c : cells) {
-    if (c.empty()) continue;
-    if (!units_row_cell(c)) return false;
-    ++units_found;
-  }
-  return units_found >= 1;
+  return every_cell(cells, [](const std::string& c) { return units_row_cell(c).has_value(); }, 1);
 }
 
 std::string column_list(const std::vector<std::string>& header) {
@@ -359,18 +359,18 @@ Curve parse_curve(std::string_view text, const std::string& name) {
   curve.source = name;
   for (std::size_t r = data_begin; r < rows.size(); ++r) {
     const Row& row = rows[r];
-    cells_of(row);
-    if (row.cells.size() <= std::max(disp_col, force_col))
-      throw DataError(where(row) + ": " + std::to_string(row.cells.size()) + " cells, the header (line " +
+    const std::vector<std::string>& cells = cells_of(row);
+    if (cells.size() <= std::max(disp_col, force_col))
+      throw DataError(where(row) + ": " + std::to_string(cells.size()) + " cells, the header (line " +
                       std::to_string(header.line.number) + ") has " + std::to_string(columns.size()) + ": " +
                       column_list(columns));
     for (const std::size_t c : {disp_col, force_col}) {
-      const std::optional<double> v = parse_number(row.cells[c]);
+      const std::optional<double> v = parse_number(cells[c]);
       if (!v) {
-        std::string hint = row.cells[c].find(',') != std::string::npos
+        const char* hint = cells[c].find(',') != std::string::npos
                                ? " (a decimal comma or digit grouping? export with a decimal point and no grouping)"
                                : " (a decimal number)";
-        throw DataError(where(row) + ": column " + in_quotes(columns[c]) + ": " + in_quotes(row.cells[c]) +
+        throw DataError(where(row) + ": column " + in_quotes(columns[c]) + ": " + in_quotes(cells[c]) +
                         " is not a number" + hint);
       }
       (c == disp_col ? curve.displacement : curve.force).push_back(*v * (c == disp_col ? disp_factor : force_factor));

@@ -2,7 +2,6 @@
 // protocol), the three curve formats with their units and sign conventions, every error's FILE:LINE and column,
 // and the bundled examples (examples/gap/formats; tests run in the source root).
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -11,6 +10,7 @@
 #include <string>
 
 #include "gap/dataset.h"
+#include "tests/apps/test_files.h"
 
 namespace stalklab::gap {
 namespace {
@@ -20,23 +20,11 @@ constexpr double kGramForce = 9.80665e-3;  // [N]
 constexpr double kInch = 0.0254;           // [m]
 constexpr double kPoundForce = 4.4482216152605;  // [N]
 
-// A fresh folder for one test, removed afterwards.
-struct TempDir {
-  fs::path path;
-  explicit TempDir(const std::string& name)
-      : path(fs::temp_directory_path() / ("stalklab_gap_" + name + "_" + std::to_string(::getpid()))) {
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  fs::path write(const std::string& file, const std::string& text) const {
-    std::ofstream(path / file, std::ios::binary) << text;
-    return path / file;
-  }
-};
+// A file in a test's folder (tests/apps/test_files.h fresh_dir), with the given text.
+fs::path write_file(const fs::path& dir, const std::string& name, const std::string& text) {
+  std::ofstream(dir / name, std::ios::binary) << text;
+  return dir / name;
+}
 
 // The message of the DataError `f` throws; fails the test when it throws none.
 template <class F>
@@ -203,7 +191,7 @@ TEST(GapCurve, ErrorsNameTheFileLineColumnAndWhatWouldBeValid) {
 }
 
 TEST(GapCurve, WriteCurveCsvRoundTripsAtFullPrecisionAndLeavesNoTemporary) {
-  TempDir dir("write");
+  const fs::path dir = test::fresh_dir("gap_write");
   Curve c;
   c.source = "sim";
   c.format = "simulated";
@@ -211,13 +199,10 @@ TEST(GapCurve, WriteCurveCsvRoundTripsAtFullPrecisionAndLeavesNoTemporary) {
     c.displacement.push_back(1e-5 * i + 1e-9 / 3.0);
     c.force.push_back(std::sin(0.1 * i) / 7.0 + 1.0);
   }
-  const fs::path file = dir.path / "curve.csv";
+  const fs::path file = dir / "curve.csv";
   write_curve_csv(c, file);
   EXPECT_FALSE(fs::exists(file.string() + ".tmp"));
-  std::ifstream in(file);
-  std::string header;
-  std::getline(in, header);
-  EXPECT_EQ(header, "displacement_mm,force_N");
+  EXPECT_EQ(test::read_text(file).substr(0, 24), "displacement_mm,force_N\n");
   const Curve back = load_curve(file);
   ASSERT_EQ(back.force.size(), c.force.size());
   for (std::size_t i = 0; i < c.force.size(); ++i) {
@@ -388,22 +373,22 @@ TEST(GapManifest, ErrorsNameTheFileLineColumnAndWhatWouldBeValid) {
 
   // A curve file that is not there: the resolved path; one in a unit the reader does not know: the curve's own
   // FILE:LINE after the manifest's.
-  TempDir dir("manifest_errors");
-  dir.write("oz.csv", "displacement_mm,force_oz\n0,0\n1,1\n");
-  const fs::path manifest = dir.write("m.csv", "sample,test,file\n# first\na,bend,missing.csv\n");
+  const fs::path dir = test::fresh_dir("gap_manifest_errors");
+  write_file(dir, "oz.csv", "displacement_mm,force_oz\n0,0\n1,1\n");
+  const fs::path manifest = write_file(dir, "m.csv", "sample,test,file\n# first\na,bend,missing.csv\n");
   m = error_of([&] { load_manifest(manifest); });
   EXPECT_HAS(m, manifest.string() + ":3");
   EXPECT_HAS(m, "column file");
-  EXPECT_HAS(m, "not found: " + (dir.path / "missing.csv").string());
+  EXPECT_HAS(m, "not found: " + (dir / "missing.csv").string());
 
-  dir.write("m.csv", "sample,test,file\na,bend,oz.csv\n");
+  write_file(dir, "m.csv", "sample,test,file\na,bend,oz.csv\n");
   m = error_of([&] { load_manifest(manifest); });
   EXPECT_HAS(m, manifest.string() + ":2");
-  EXPECT_HAS(m, (dir.path / "oz.csv").string() + ":1");
+  EXPECT_HAS(m, (dir / "oz.csv").string() + ":1");
   EXPECT_HAS(m, "'force_oz'");
   EXPECT_HAS(m, "known: N, kN, mN, gf (g), kgf (kg), lbf");
 
-  m = error_of([&] { load_manifest(dir.path / "none.csv"); });
+  m = error_of([&] { load_manifest(dir / "none.csv"); });
   EXPECT_HAS(m, "none.csv");
   EXPECT_HAS(m, "cannot read the manifest");
 }
