@@ -4,8 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <stdexcept>
+#include <string>
 
 #include "common/units.h"
 #include "gap/stats.h"
@@ -179,6 +181,15 @@ Phase Segmentation::phase_of(std::size_t i) const {
 }
 
 CurveFeatures extract_features(const Curve& c, const FeatureOptions& opt) {
+  // The fractions must nest: the elastic band below the peak band, both within F_max.
+  if (!(opt.elastic_low >= 0.0 && opt.elastic_low < opt.elastic_high && opt.elastic_high < opt.peak_band &&
+        opt.peak_band <= 1.0 && opt.elastic_window > 0.0 && opt.elastic_window <= 1.0 && opt.min_prominence >= 0.0 &&
+        opt.smooth >= 0.0))
+    throw std::invalid_argument("FeatureOptions: need 0 <= elastic_low (" + fmt(opt.elastic_low) +
+                                ") < elastic_high (" + fmt(opt.elastic_high) + ") < peak_band (" + fmt(opt.peak_band) +
+                                ") <= 1, 0 < elastic_window (" + fmt(opt.elastic_window) +
+                                ") <= 1, min_prominence (" + fmt(opt.min_prominence) + ") >= 0, smooth (" +
+                                fmt(opt.smooth) + " m) >= 0");
   const std::string name = c.source.empty() ? std::string("curve") : c.source;
   const std::size_t n = c.force.size();
   if (c.displacement.size() != n)

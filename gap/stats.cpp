@@ -29,7 +29,8 @@ void shuffle(std::vector<T>& v, std::mt19937_64& rng) {
   for (std::size_t i = v.size(); i > 1; --i) std::swap(v[i - 1], v[detail::uniform_index(rng, i)]);
 }
 
-// Deviations from the mean; their Pearson correlation is invariant under permutation of one of them.
+// Deviations from the mean. Permuting one of two centred series keeps its mean and norm, so the correlation of
+// a permutation is one dot product.
 std::vector<double> centred(std::vector<double> v) {
   const double m = mean(v);
   for (double& x : v) x -= m;

@@ -270,6 +270,10 @@ TEST(GapFeatures, DegenerateCurvesAreRefusedNamingTheCurve) {
   EXPECT_NE(m.find("back.csv"), std::string::npos) << m;
   EXPECT_NE(m.find("decreases on the loading part"), std::string::npos) << m;
 
+  FeatureOptions crossed;
+  crossed.elastic_high = 0.97;  // above the peak band
+  EXPECT_THROW(extract_features(plateau_with_bumps({}), crossed), std::invalid_argument);
+
   m = error_of(curve_of("still.csv", {1, 1, 1, 1, 1, 1, 1, 1, 1, 1}, {0, 1, 2, 3, 4, 5, 6, 7, 8, 9}));
   EXPECT_NE(m.find("still.csv"), std::string::npos) << m;
   EXPECT_NE(m.find("does not increase"), std::string::npos) << m;
