@@ -11,8 +11,8 @@ target_link_libraries(stalklab_cli PUBLIC stalklab::runner stalklab::lab stalkla
                       CLI11::CLI11 PRIVATE stalklab::options)
 
 add_executable(stalklab main.cpp cmd_bend.cpp cmd_shear.cpp cmd_bench.cpp protocol_output.cpp cmd_mesh.cpp cmd_crosscheck.cpp
-               frames.cpp cmd_calibrate.cpp cmd_pick.cpp)
-target_link_libraries(stalklab PRIVATE stalklab::cli stalklab::runner stalklab::lab stalklab::effectors stalklab::render stalklab::bench stalklab::dem CLI11::CLI11
+               frames.cpp cmd_calibrate.cpp cmd_pick.cpp cmd_gap.cpp)
+target_link_libraries(stalklab PRIVATE stalklab::gap stalklab::cli stalklab::runner stalklab::lab stalklab::effectors stalklab::render stalklab::bench stalklab::dem CLI11::CLI11
                       nlohmann_json::nlohmann_json stalklab::options)
 # The tool sits at build/stalklab.
 set_target_properties(stalklab PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -10,6 +10,7 @@
 
 #include "apps/calibrate.h"
 #include "apps/cli_fields.h"
+#include "apps/cmd_gap.h"
 #include "apps/cmd_mesh.h"
 #include "apps/commands.h"
 #include "apps/sweep.h"
@@ -73,6 +74,8 @@ void add_jobs_cancel_options(CLI::App* cmd, JobsOptions& o);
 // Commands whose options need no conversion fill their options struct directly.
 void add_calibrate_options(CLI::App* cmd, CalibrateOptions& o);
 void add_validate_options(CLI::App* cmd, ValidateOptions& o);
+void add_gap_diagnose_options(CLI::App* cmd, GapDiagnoseOptions& o);
+void add_gap_blindtest_options(CLI::App* cmd, GapBlindtestOptions& o);
 
 struct RenderCli {
   render::RenderRunOptions options;

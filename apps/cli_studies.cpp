@@ -85,6 +85,45 @@ void add_validate_options(CLI::App* cmd, ValidateOptions& o) {
   cmd->add_flag("--bending-zero-speed", o.protocol.bending_zero_speed, kZeroSpeedHelp);
 }
 
+// ---- gap ----
+void add_gap_diagnose_options(CLI::App* cmd, GapDiagnoseOptions& o) {
+  cmd->add_option("manifest", o.manifest, "dataset manifest (CSV: sample, test, file or F_max_N / sigma_c_MPa, metadata, "
+                  "covariates; docs/gap.md)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--out", o.out, "output folder (report.md, diagnosis.json, figures, runs/)")->capture_default_str();
+  cmd->add_flag("--json", o.json, "print only the JSON object on stdout");
+  cmd->add_option("--calibrate-on", o.calibrate_on, "COLUMN=VALUE: recalibrate the base model on those samples and "
+                  "diagnose the rest (e.g. batch=A)");
+  cmd->add_option("--effects", o.effects, "candidates to try, comma-separated (default: all): geometry, covariate:NAME, "
+                  "second_population, weibull_scatter, rate, taper, ovality, uniform_strength");
+  cmd->add_option("--stalk", o.stalk_file, "base stalk parameter file (default: the default stalk)")->check(CLI::ExistingFile);
+  cmd->add_option_function<double>("--particle-radius-mm", [&o](double v) { o.particle_radius = v * 1e-3; },
+                                   "particle radius of the diagnosis's model [mm]")
+      ->default_str("0.5")->check(CLI::Range(0.1, 2.0));
+  cmd->add_option("--packings", o.packings, "packing seeds of the surrogate (1..N)")->capture_default_str()->check(CLI::Range(2, 50));
+  cmd->add_option("-j,--jobs", o.jobs, "engine runs at a time (one thread each)")->capture_default_str()->check(CLI::Range(1, 256));
+  cmd->add_option("--bootstrap", o.bootstrap, "bootstrap resamples")->capture_default_str()->check(CLI::Range(100, 100000));
+  cmd->add_option("--seed", o.seed, "seed of the bootstrap and permutation tests")->capture_default_str();
+  cmd->add_flag("--decoy", o.decoy, "also try the uniform strength scale (absorbed by the base calibration)");
+}
+
+void add_gap_blindtest_options(CLI::App* cmd, GapBlindtestOptions& o) {
+  cmd->add_option("--out", o.out, "output folder (blindtest.json, blindtest.md, trial_*/, runs/); a rerun resumes")
+      ->capture_default_str();
+  cmd->add_option("--trials", o.trials, "trials")->capture_default_str()->check(CLI::Range(1, 10000));
+  cmd->add_option("--samples", o.samples, "samples per trial")->capture_default_str()->check(CLI::Range(5, 1000));
+  cmd->add_option("--seed", o.seed, "seed of the truth generator")->capture_default_str();
+  cmd->add_flag("--hard", o.hard, "the truth at 0.85 of the model's particle size (scored apart)");
+  cmd->add_option("--packings", o.packings, "packing seeds of the diagnoser's surrogate")->capture_default_str()
+      ->check(CLI::Range(2, 50));
+  cmd->add_option("-j,--jobs", o.jobs, "engine runs at a time (one thread each)")->capture_default_str()->check(CLI::Range(1, 256));
+  cmd->add_option("--hidden", o.hidden, "hidden effects to draw from, comma-separated (default: none 20 %, the decoy 10 %, "
+                  "covariate:moisture, second_population, weibull_scatter, rate, taper, ovality)");
+  cmd->add_option_function<double>("--particle-radius-mm", [&o](double v) { o.particle_radius = v * 1e-3; },
+                                   "particle radius of the model [mm]")
+      ->default_str("0.5")->check(CLI::Range(0.1, 2.0));
+  cmd->add_flag("--json", o.json, "print only the JSON object on stdout");
+}
+
 // ---- render ----
 void add_render_options(CLI::App* cmd, RenderCli& c) {
   render::RenderRunOptions& o = c.options;

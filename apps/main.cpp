@@ -82,6 +82,16 @@ int main(int argc, char** argv) {
   auto* cmd_validate = subcommand(app, validate, app::add_validate_options, "validate",
                                   "bending strength and maximum shear force of the default stalk with their scatter "
                                   "over packing seeds (JSON)");
+  auto* cmd_gap = app.add_subcommand("gap", "sim-to-real gap diagnosis: where the model departs from bench data, "
+                                              "which unmodelled effect causes it, how far it shrinks");
+  cmd_gap->require_subcommand(1);
+  app::GapDiagnoseOptions gap_diagnose;
+  auto* cmd_gap_diagnose = subcommand(*cmd_gap, gap_diagnose, app::add_gap_diagnose_options, "diagnose",
+                                      "diagnose a dataset (manifest CSV of curves or scalar results)");
+  app::GapBlindtestOptions gap_blindtest;
+  auto* cmd_gap_blindtest = subcommand(*cmd_gap, gap_blindtest, app::add_gap_blindtest_options, "blindtest",
+                                       "the diagnosis on engine-made datasets whose hidden effect is revealed only "
+                                       "afterwards; scores");
   app::RenderCli render_run;
   auto* cmd_render = subcommand(app, render_run, app::add_render_options, "render",
                                 "re-render a run's saved snapshots with other settings");
@@ -151,6 +161,8 @@ int main(int argc, char** argv) {
     if (cmd_jobs_cancel->parsed()) return app::run_jobs_cancel(jobs_cancel);
     if (cmd_calibrate->parsed()) return app::run_calibrate_command(calibrate);
     if (cmd_validate->parsed()) return app::run_validate_command(validate);
+    if (cmd_gap_diagnose->parsed()) return app::run_gap_diagnose_command(gap_diagnose);
+    if (cmd_gap_blindtest->parsed()) return app::run_gap_blindtest_command(gap_blindtest);
     if (cmd_render->parsed()) return render::render_run_dir(render_run.run_dir, app::to_render_options(render_run));
     if (cmd_cross_edem->parsed()) return app::run_crosscheck_command(app::to_crosscheck_options(cross));
     if (cmd_bench_engine->parsed()) return app::run_bench_engine_command(bench_engine);
