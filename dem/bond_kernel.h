@@ -51,6 +51,8 @@ int bond_blocks(const Model& m, State& s, const BondSlots& out, double dt, bool 
   const int* material = m.material.data();
   const BondConstants* types = m.bond_types.data();
   const ContactCoefficients* pairs = m.pair.data();
+  // Per-bond strength factors (bond-strength scatter) or null: without them the loop reads no extra array.
+  const double* strength_factor = m.bond_strength_factor.empty() ? nullptr : m.bond_strength_factor.data();
   const D half = splat(0.5), zero = splat(0.0), one = splat(1.0), vdt = splat(dt);
   const Mask feedback(torque_feedback);
 
@@ -72,7 +74,12 @@ int bond_blocks(const Model& m, State& s, const BondSlots& out, double dt, bool 
     auto constant = [&](double BondConstants::*member) { return field(types, type, same_type, member); };
     const D kn_area = constant(&BondConstants::kn_area), kt_area = constant(&BondConstants::kt_area);
     const D kn_inertia = constant(&BondConstants::kn_inertia), kt_polar = constant(&BondConstants::kt_polar);
-    const D sigma_max = constant(&BondConstants::sigma_max), tau_max = constant(&BondConstants::tau_max);
+    D sigma_max = constant(&BondConstants::sigma_max), tau_max = constant(&BondConstants::tau_max);
+    if (strength_factor) {  // each bond's own strengths: its type's times its factor (Model::bond_strength_factor)
+      const D factor = load(strength_factor + b0);
+      sigma_max = sigma_max * factor;
+      tau_max = tau_max * factor;
+    }
     const D inv_area = constant(&BondConstants::inv_area), bend_scale = constant(&BondConstants::bend_scale);
     const D twist_scale = constant(&BondConstants::twist_scale);
     D damp_normal = zero, damp_shear = zero, damp_twist = zero, damp_bend = zero;

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 #include "dem/cell_grid.h"
 #include "dem/constants.h"
@@ -148,6 +149,10 @@ void ModelBuilder::set_mass_scale(ParticleIndex i, double factor) {
   mass_scale_[static_cast<std::size_t>(i)] = factor;
 }
 
+void ModelBuilder::set_bond_strength_factor(std::function<double(ParticleIndex, ParticleIndex)> factor) {
+  strength_factor_ = std::move(factor);
+}
+
 void ModelBuilder::set_density_scale(double s) {
   if (!(s >= 1.0) || !std::isfinite(s)) throw std::invalid_argument("density_scale must be >= 1 (mass scaling)");
   density_scale_ = s;
@@ -255,6 +260,19 @@ std::shared_ptr<const Model> ModelBuilder::build() const {
       m.bond_type.push_back(type);
       m.bond_rest_length.push_back(dist);
       m.bond_initial_normal.push_back((1.0 / dist) * d);
+    }
+  }
+  if (strength_factor_) {
+    m.bond_strength_factor.resize(static_cast<std::size_t>(m.n_bonds()));
+    for (int b = 0; b < m.n_bonds(); ++b) {
+      const double f = strength_factor_(m.bond_i[b], m.bond_j[b]);
+      if (!(f > 0.0) || !std::isfinite(f)) {
+        std::ostringstream os;
+        os << "bond strength factor of particles " << m.bond_i[b] << " and " << m.bond_j[b] << " is " << f
+           << " (valid: > 0, finite)";
+        throw std::invalid_argument(os.str());
+      }
+      m.bond_strength_factor[static_cast<std::size_t>(b)] = f;
     }
   }
   for (int b = 0; b < m.n_bonds(); ++b) {

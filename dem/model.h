@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -64,6 +65,10 @@ struct Model {
   std::vector<double> bond_r_eff;              // R* = Ri Rj / (Ri + Rj) of the pair's Hertz contact [m]
   std::vector<double> bond_m_eff;              // m* = mi mj / (mi + mj) [kg] (density scaling included)
   std::vector<BondConstants> bond_types;       // per type
+  // Per-bond strength factor (bond-strength scatter, ModelBuilder::set_bond_strength_factor): bond b's sigma_max
+  // and tau_max are its type's times bond_strength_factor[b]. Empty: every bond has its type's strengths (and the
+  // bond loop reads no such array).
+  std::vector<double> bond_strength_factor;    // [-] > 0 (n_bonds) or empty
   // Per-particle incident bonds in CSR form (fixed order: ascending bond index) for deterministic gathers.
   std::vector<int> bond_offsets;               // (n_particles + 1)
   std::vector<int> bond_incidence;             // bond index * 2 + (0 if the particle is bond_i, 1 if bond_j)
@@ -77,7 +82,16 @@ struct Model {
   const ContactCoefficients& coefficients(MaterialIndex a, MaterialIndex b) const {
     return pair[static_cast<std::size_t>(a) * materials.size() + static_cast<std::size_t>(b)];
   }
-  const BondConstants& bond_constants(BondIndex b) const { return bond_types[bond_type[b]]; }
+  // The constants of bond b: its type's, with its own strengths where bond_strength_factor is set.
+  BondConstants bond_constants(BondIndex b) const {
+    BondConstants c = bond_types[bond_type[b]];
+    if (!bond_strength_factor.empty()) {
+      c.sigma_max *= bond_strength_factor[b];
+      c.tau_max *= bond_strength_factor[b];
+    }
+    return c;
+  }
+  double strength_factor(BondIndex b) const { return bond_strength_factor.empty() ? 1.0 : bond_strength_factor[b]; }
   double total_mass_unscaled() const;               // [kg] without mass scaling
   double total_mass() const;                        // [kg] with mass scaling (what the dynamics feels)
   double max_radius() const;
@@ -112,6 +126,10 @@ class ModelBuilder {
   // and the axial rule, sets the rind's axial bonds).
   void bond_direction(MaterialIndex material, const Vec3& axis, double max_angle, const BondParams& params,
                       int group = -1);
+  // Per-bond strength scatter: every bond formed between particles i < j gets sigma_max and tau_max times
+  // factor(i, j) (> 0, finite) on top of its population's (Model::bond_strength_factor). The factor must depend
+  // on the pair only, so that the model does not depend on the order of formation. Default: none.
+  void set_bond_strength_factor(std::function<double(ParticleIndex i, ParticleIndex j)> factor);
   void set_density_scale(double s);
   // Selective mass scaling (as explicit FE codes scale small elements for quasi-static runs): particle i's
   // density times `factor` (>= 1) on top of the model's density_scale. Its weight stays the real one (gravity acts
@@ -142,6 +160,7 @@ class ModelBuilder {
   std::vector<BondRule> bond_rules_;
   void check_bond_rule(MaterialIndex material, int group, const BondParams& params, const char* what) const;
   double density_scale_ = 1.0;
+  std::function<double(ParticleIndex, ParticleIndex)> strength_factor_;
 };
 
 // Candidate pairs (i < j) with centre distance <= cutoff_scale * (Ri + Rj) + extra, sorted by (i, j).

@@ -392,6 +392,7 @@ void Simulation::bond_forces(double dt) {
   const int nb = m.n_bonds();
   const bool feedback = settings_.bond_torque_feedback;
   const bool damped_bonds = !damp_.empty();
+  const bool scattered = !m.bond_strength_factor.empty();
   Vec3* contact_history = s.bond_contact_history.data();
   int new_breaks = 0;
   int first_scalar = 0;  // bonds before it were done by the vector kernel
@@ -410,12 +411,14 @@ void Simulation::bond_forces(double dt) {
   for (int b = first_scalar; b < nb; ++b) {
     const int i = m.bond_i[b], j = m.bond_j[b];
     const bool intact = s.bond_broken[b] == 0;
-    const BondConstants& c = m.bond_types[m.bond_type[b]];
     const BondDamping damp = damped_bonds ? damp_[b] : BondDamping{};
     BondMemory mem{s.bond_fn[b], s.bond_ft[b], s.bond_mn[b], s.bond_mt[b], s.bond_normal[b]};
     const BondKinematics k{s.position[i], s.position[j], s.velocity[i], s.velocity[j],
                            s.angular_velocity[i], s.angular_velocity[j], m.radius[i], m.radius[j]};
-    const BondEvaluation ev = evaluate_bond(c, m.bond_rest_length[b], damp, mem, k, dt, feedback);
+    // With bond-strength scatter each bond has its own strengths (Model::bond_constants); else its type's.
+    const BondEvaluation ev =
+        scattered ? evaluate_bond(m.bond_constants(b), m.bond_rest_length[b], damp, mem, k, dt, feedback)
+                  : evaluate_bond(m.bond_types[m.bond_type[b]], m.bond_rest_length[b], damp, mem, k, dt, feedback);
     const double keep = intact ? 1.0 : 0.0;
     if (intact) {
       s.bond_fn[b] = mem.fn;

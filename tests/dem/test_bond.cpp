@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
+#include <vector>
 
 #include "dem/bond_law.h"
 #include "dem/constants.h"
@@ -176,6 +178,68 @@ TEST(Bond, AGroupPopulationGetsItsOwnConstantsAndBreaksAtItsOwnStrength) {
   ASSERT_EQ(sim.breaks().size(), 2u);
   EXPECT_NEAR(at_break[0] / (factor * smax * kArea), 1.0, 0.01);
   EXPECT_NEAR(at_break[1] / (smax * kArea), 1.0, 0.01);
+}
+
+// Per-bond strengths (ModelBuilder::set_bond_strength_factor, the stalk's Weibull scatter): a bond of factor w has
+// sigma_max and tau_max times w and breaks in tension at w sigma_max A, in the vector kernel's blocks and in the
+// scalar law alike. Eleven separate pairs (a whole block of the kernel and a scalar remainder), each pulled apart
+// at a rate proportional to its strength.
+TEST(Bond, PerBondStrengthFactorsSetEachBondsBreakLoad) {
+  const double smax = 2e6, tmax = 5e6;
+  constexpr int kPairs = 11;
+  auto factor = [](int i) { return 0.5 + 0.1 * (i / 2); };  // pair k = particles 2k, 2k+1
+  ModelBuilder b;
+  const auto m = b.add_material(test::stalk_material());
+  b.set_interaction(m, m, {0.5, 0.5, 0.0});
+  for (int k = 0; k < kPairs; ++k) {
+    b.add_particle({0, 5e-3 * k, 0}, kR, m);
+    b.add_particle({2 * kR, 5e-3 * k, 0}, kR, m);
+  }
+  b.bond_material(m, bond_params(smax, tmax));
+  b.set_bond_strength_factor([&](ParticleIndex i, ParticleIndex) { return factor(i); });
+  const auto model = b.build();
+  ASSERT_EQ(model->n_bonds(), kPairs);
+  ASSERT_EQ(model->bond_types.size(), 1u);  // one population: the factors are per bond, not new types
+  for (int q = 0; q < kPairs; ++q) {
+    EXPECT_EQ(model->strength_factor(q), factor(model->bond_i[q]));
+    EXPECT_EQ(model->bond_constants(q).sigma_max, smax * factor(model->bond_i[q]));
+    EXPECT_EQ(model->bond_constants(q).tau_max, tmax * factor(model->bond_i[q]));
+  }
+  for (const bool vector : {true, false}) {
+    SimulationSettings settings;
+    settings.dt = 1e-8;
+    settings.vector_kernels = vector;
+    Simulation sim(model, settings);
+    sim.state().fixed.assign(2 * kPairs, 1);
+    for (int k = 0; k < kPairs; ++k) sim.state().velocity[2 * k + 1] = {0.278 * factor(2 * k), 0, 0};
+    std::vector<double> load(kPairs, 0.0), at_break(kPairs, 0.0);
+    for (int step = 0; step < 8000 && static_cast<int>(sim.breaks().size()) < kPairs; ++step) {
+      for (int q = 0; q < kPairs; ++q) load[q] = -sim.state().bond_fn[q];
+      const std::size_t before = sim.breaks().size();
+      sim.step();
+      for (std::size_t e = before; e < sim.breaks().size(); ++e) at_break[sim.breaks()[e].bond] = load[sim.breaks()[e].bond];
+    }
+    ASSERT_EQ(static_cast<int>(sim.breaks().size()), kPairs) << (vector ? "vector" : "scalar");
+    for (int q = 0; q < kPairs; ++q)
+      EXPECT_NEAR(at_break[q] / (factor(model->bond_i[q]) * smax * kArea), 1.0, 0.01)
+          << "bond " << q << (vector ? " (vector kernel)" : " (scalar law)");
+  }
+}
+
+// A strength factor must be positive and finite; the model refuses another, naming the pair.
+TEST(Bond, ABadStrengthFactorIsRefused) {
+  ModelBuilder b;
+  const auto m = b.add_material(test::stalk_material());
+  b.add_particle({0, 0, 0}, kR, m);
+  b.add_particle({2 * kR, 0, 0}, kR, m);
+  b.bond_material(m, bond_params());
+  b.set_bond_strength_factor([](ParticleIndex, ParticleIndex) { return 0.0; });
+  try {
+    (void)b.build();
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("particles 0 and 1"), std::string::npos) << e.what();
+  }
 }
 
 // A bond population by direction (fibres): a pair along the axis gets the rule's constants, a pair across it and
