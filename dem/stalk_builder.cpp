@@ -9,11 +9,12 @@
 
 #include "dem/cell_grid.h"
 #include "dem/constants.h"
+#include "dem/strength_scatter.h"
 
 namespace stalklab::dem {
 namespace {
 
-[[noreturn]] void fail(const std::string& key, double v, const char* valid) {
+[[noreturn]] void fail(const std::string& key, double v, const std::string& valid) {
   std::ostringstream os;
   os << "stalk." << key << " = " << v << " is invalid (valid: " << valid << ")";
   throw std::invalid_argument(os.str());
@@ -22,21 +23,112 @@ namespace {
 // Uniform double in [0, 1) from the top 53 bits (portable, unlike std::uniform_real_distribution).
 double uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
 
+// A point of a cross-section's surface and the signed distance to it.
+struct SurfacePoint {
+  double y = 0.0, z = 0.0;  // closest point of the ellipse [m]
+  double depth = 0.0;       // distance, > 0 inside [m]
+};
+
+// Closest point of the ellipse (y/a)^2 + (z/b)^2 = 1, a >= b > 0, to (y, z): Eberly 2013, "Distance from a point
+// to an ellipse, an ellipsoid, or a hyperellipsoid", sec. 2. In the first quadrant the closest point is
+// (r0 y/(s + r0), z/(s + 1)) with r0 = (a/b)^2 and s the root of
+//   G(s) = (r0 u0/(s + r0))^2 + (u1/(s + 1))^2 - 1,   u0 = y/a, u1 = z/b,
+// which is monotone on (u1 - 1, hypot(r0 u0, u1) - 1): bisected to the last bit. Points on the major axis have a
+// closed form; the other quadrants follow by symmetry.
+SurfacePoint closest_on_ellipse(double a, double b, double y, double z) {
+  constexpr int kMaxBisections = 160;  // far more than the bits of a double's interval need
+  const double y0 = std::abs(y), z0 = std::abs(z);
+  double x0 = a, x1 = 0.0;
+  if (z0 > 0.0) {
+    if (y0 > 0.0) {
+      const double u0 = y0 / a, u1 = z0 / b, g = u0 * u0 + u1 * u1 - 1.0;
+      if (g != 0.0) {
+        const double r0 = (a / b) * (a / b), n0 = r0 * u0;
+        double s0 = u1 - 1.0, s1 = g < 0.0 ? 0.0 : std::hypot(n0, u1) - 1.0, sm = 0.0;
+        for (int it = 0; it < kMaxBisections; ++it) {
+          sm = 0.5 * (s0 + s1);
+          if (sm == s0 || sm == s1) break;
+          const double q0 = n0 / (sm + r0), q1 = u1 / (sm + 1.0);
+          const double gs = q0 * q0 + q1 * q1 - 1.0;
+          if (gs > 0.0) s0 = sm;
+          else if (gs < 0.0) s1 = sm;
+          else break;
+        }
+        x0 = r0 * y0 / (sm + r0);
+        x1 = z0 / (sm + 1.0);
+      } else {
+        x0 = y0;
+        x1 = z0;
+      }
+    } else {
+      x0 = 0.0;
+      x1 = b;
+    }
+  } else {
+    const double numer = a * y0, denom = a * a - b * b;
+    if (numer < denom) {
+      const double q = numer / denom;
+      x0 = a * q;
+      x1 = b * std::sqrt(1.0 - q * q);
+    }
+  }
+  const bool inside = (y0 / a) * (y0 / a) + (z0 / b) * (z0 / b) <= 1.0;
+  const double d = std::hypot(x0 - y0, x1 - z0);
+  return {std::copysign(x0, y), std::copysign(x1, z), inside ? d : -d};
+}
+
+// Moves a sphere of radius r at p into the stalk's section at p.x (StalkSpec::has_shape): x into [r, L - r],
+// then (y, z) onto the set of centres at depth >= r (for an ellipse: along the inward normal of the closest
+// surface point, exact while r stays below the smallest radius of curvature b^2/a).
+void confine_to_section(const StalkSpec& s, double r, Vec3& p) {
+  p.x = std::clamp(p.x, r, s.length - r);
+  const double a = s.half_width_y(p.x), b = s.half_width_z(p.x);
+  if (a == b) {
+    const double rc = a - r;
+    const double rho = std::sqrt(p.y * p.y + p.z * p.z);
+    if (rho > rc) { p.y *= rc / rho; p.z *= rc / rho; }
+    return;
+  }
+  // Inside the ellipse scaled by q < 1 a point lies at least (1 - q) b from the surface (the support functions of
+  // the two ellipses differ by at least that): most particles need no closest point.
+  const double q = std::sqrt((p.y / a) * (p.y / a) + (p.z / b) * (p.z / b));
+  if (q < 1.0 && (1.0 - q) * b >= r) return;
+  const SurfacePoint c = closest_on_ellipse(a, b, p.y, p.z);
+  if (c.depth >= r) return;
+  const double ny = c.y / (a * a), nz = c.z / (b * b), len = std::hypot(ny, nz);  // outward normal at c
+  p.y = c.y - r * ny / len;
+  p.z = c.z - r * nz / len;
+}
+
+// x in [x0, x1] with density proportional to the tapered section's area, (D(x)/D)^2 = f(x)^2 (f linear in x):
+// the inverse of the cumulative f^3 - f(x0)^3, from u in [0, 1).
+double tapered_x(const StalkSpec& s, double x0, double x1, double u) {
+  const double f0 = s.diameter_at(x0) / s.diameter, f1 = s.diameter_at(x1) / s.diameter;
+  const double f = std::cbrt(f0 * f0 * f0 + u * (f1 * f1 * f1 - f0 * f0 * f0));
+  return x0 + (x1 - x0) * (f - f0) / (f1 - f0);
+}
+
 std::vector<Vec3> fcc_centres(const StalkSpec& s, std::vector<double>& radius) {
   const double r = s.particle_radius;
   const double a = 2.0 * std::sqrt(2.0) * r;  // cube edge; nearest-neighbour distance 2r
   const double rc = 0.5 * s.diameter - r;
   const Vec3 basis[4] = {{0, 0, 0}, {0.5, 0.5, 0}, {0.5, 0, 0.5}, {0, 0.5, 0.5}};
   const int nx = static_cast<int>(std::ceil(s.length / a)) + 2;
-  const int ny = static_cast<int>(std::ceil(s.diameter / a)) + 2;
+  // The widest extent: D, or with a shape 2 a(x) at the thick end (a >= b).
+  const double width = s.has_shape() ? 2.0 * std::max(s.half_width_y(0.0), s.half_width_y(s.length)) : s.diameter;
+  const int ny = static_cast<int>(std::ceil(width / a)) + 2;
   constexpr double kTol = 1e-12;
+  // A sphere lies in the stalk when its centre is at least r deep in the section at its x.
+  auto inside = [&](const Vec3& q) {
+    return s.has_shape() ? section_depth(s, q.x, q.y, q.z) >= r - kTol : q.y * q.y + q.z * q.z <= rc * rc + kTol * kTol;
+  };
   std::vector<Vec3> p;
   for (int i = -1; i < nx; ++i)
     for (int j = -ny; j <= ny; ++j)
       for (int k = -ny; k <= ny; ++k)
         for (const Vec3& b : basis) {
           const Vec3 q{(i + b.x) * a + r, (j + b.y) * a, (k + b.z) * a};
-          if (q.x >= r - kTol && q.x <= s.length - r + kTol && q.y * q.y + q.z * q.z <= rc * rc + kTol * kTol)
+          if (q.x >= r - kTol && q.x <= s.length - r + kTol && inside(q))
             p.push_back(q);
         }
   std::sort(p.begin(), p.end(), [](const Vec3& u, const Vec3& v) {
@@ -48,7 +140,9 @@ std::vector<Vec3> fcc_centres(const StalkSpec& s, std::vector<double>& radius) {
 
 // Random dense packing: random centres in the cylinder, then overlap relaxation (Jacobi pushes, confined to the
 // cylinder) until the largest overlap is small; finally each radius is reduced by its remaining overlap, so the
-// packing starts exactly stress-free. Deterministic for a seed.
+// packing starts exactly stress-free. Deterministic for a seed. With a shape (taper, ovality) the counts follow
+// the local section's area, x is drawn with that density, the disc draw is stretched onto the local ellipse and
+// the relaxation confines to it.
 std::vector<Vec3> random_centres(const StalkSpec& s, std::vector<double>& radius, std::vector<double>& scale) {
   std::mt19937_64 rng(s.seed);
   const double R = 0.5 * s.diameter, L = s.length, r0 = s.particle_radius;
@@ -58,7 +152,12 @@ std::vector<Vec3> random_centres(const StalkSpec& s, std::vector<double>& radius
   const double spread2 = 1.0 + s.radius_spread * s.radius_spread;  // E[r^3] / r^3 of the uniform radii
   std::vector<int> first(seg.size() + 1, 0);
   for (std::size_t k = 0; k < seg.size(); ++k) {
-    const double r = seg[k].mean_radius, len = seg[k].x1 - seg[k].x0;
+    const double r = seg[k].mean_radius;
+    double len = seg[k].x1 - seg[k].x0;
+    if (s.taper != 0.0) {  // the volume pi R^2 \int f^2 dx of the segment, f = D(x)/D linear: len (f0^2 + f0 f1 + f1^2)/3
+      const double f0 = s.diameter_at(seg[k].x0) / s.diameter, f1 = s.diameter_at(seg[k].x1) / s.diameter;
+      len *= (f0 * f0 + f0 * f1 + f1 * f1) / 3.0;
+    }
     first[k + 1] = first[k] +
                    static_cast<int>(s.solid_fraction * kPi * R * R * len / ((4.0 / 3.0) * kPi * r * r * r * spread2));
   }
@@ -78,14 +177,23 @@ std::vector<Vec3> random_centres(const StalkSpec& s, std::vector<double>& radius
       y = (2.0 * uniform01(rng) - 1.0) * rc;
       z = (2.0 * uniform01(rng) - 1.0) * rc;
     } while (y * y + z * z > rc * rc);
+    double x;
     if (seg.size() == 1) {  // the plain packing (its random stream is that of every earlier version)
-      p[i] = {radius[i] + uniform01(rng) * (L - 2.0 * radius[i]), y, z};
-      continue;
+      x = s.taper != 0.0 ? tapered_x(s, radius[i], L - radius[i], uniform01(rng))
+                         : radius[i] + uniform01(rng) * (L - 2.0 * radius[i]);
+    } else {
+      x = s.taper != 0.0 ? tapered_x(s, seg[k].x0, seg[k].x1, uniform01(rng))
+                         : seg[k].x0 + uniform01(rng) * (seg[k].x1 - seg[k].x0);
+      x = std::clamp(x, radius[i], L - radius[i]);
     }
-    const double x = seg[k].x0 + uniform01(rng) * (seg[k].x1 - seg[k].x0);
-    p[i] = {std::clamp(x, radius[i], L - radius[i]), y, z};
+    if (s.has_shape()) {  // the disc of radius rc stretched onto the section at x (confined exactly below)
+      y *= (s.half_width_y(x) - radius[i]) / rc;
+      z *= (s.half_width_z(x) - radius[i]) / rc;
+    }
+    p[i] = {x, y, z};
   }
   auto confine = [&](int i) {
+    if (s.has_shape()) return confine_to_section(s, radius[i], p[i]);
     const double rc = R - radius[i];
     const double rho = std::sqrt(p[i].y * p[i].y + p[i].z * p[i].z);
     if (rho > rc) { p[i].y *= rc / rho; p[i].z *= rc / rho; }
@@ -156,6 +264,17 @@ std::vector<StalkSegment> fine_zone_segments(const StalkSpec& s) {
 
 const char* to_string(Packing p) { return p == Packing::kFcc ? "fcc" : "random"; }
 
+double StalkSpec::envelope_volume() const {
+  const double R = 0.5 * diameter;
+  return kPi * R * R * length * (1.0 + taper * taper / 12.0);
+}
+
+double section_depth(const StalkSpec& spec, double x, double y, double z) {
+  const double a = spec.half_width_y(x), b = spec.half_width_z(x);
+  if (a == b) return a - std::sqrt(y * y + z * z);
+  return closest_on_ellipse(a, b, y, z).depth;
+}
+
 void StalkSpec::validate() const {
   if (!(diameter > 0.0)) fail("diameter", diameter, "> 0 m");
   if (!(length > 0.0)) fail("length", length, "> 0 m");
@@ -193,6 +312,24 @@ void StalkSpec::validate() const {
     fail("axial_normal_stiffness_factor", axial_normal_stiffness_factor, "0 < factor < 1000");
   if (!(axial_tensile_strength_factor > 0.0 && axial_tensile_strength_factor < 1e3))
     fail("axial_tensile_strength_factor", axial_tensile_strength_factor, "0 < factor < 1000");
+  // The weakest of N bonds gets about lambda N^(-1/m): at m = 0.5 and 4e4 bonds already 3e-10 of the mean.
+  if (!(strength_weibull_modulus == 0.0 || (strength_weibull_modulus >= 0.5 && strength_weibull_modulus <= 1e3)))
+    fail("strength_weibull_modulus", strength_weibull_modulus,
+         "0 (no scatter) or 0.5 <= m <= 1000 (strength CV 2.2 to 0.001)");
+  if (!(std::abs(taper) < 1.0)) fail("taper", taper, "-1 < t < 1 (0: none; D(x) = D (1 + t (x/L - 1/2)))");
+  if (!(ovality >= 0.0 && ovality < 0.5)) fail("ovality", ovality, "0 <= e < 0.5 (0: round)");
+  if (has_shape()) {
+    // The narrowest width, 2 b at the thin end, must hold the largest particle.
+    const double narrowest = 2.0 * std::min(half_width_z(0.0), half_width_z(length));
+    const double largest = particle_radius * (packing == Packing::kRandomDense ? 1.0 + radius_spread : 1.0);
+    if (!(2.0 * largest < narrowest)) {
+      std::ostringstream os;
+      os << "a narrowest stalk width D (1 - |t|/2) sqrt((1 - e)/(1 + e)) = " << narrowest * 1e3
+         << " mm above the largest particle diameter " << 2.0 * largest * 1e3 << " mm";
+      if (taper != 0.0) fail("taper", taper, os.str());
+      fail("ovality", ovality, os.str());
+    }
+  }
   material.validate();
   tool.validate();
   self.validate();
@@ -225,6 +362,11 @@ std::string StalkStats::describe() const {
   std::string out = buf;
   if (fine_particles > 0)
     out += ", " + std::to_string(fine_particles) + " of them in the fine zone";
+  if (strength_factor_cv > 0.0) {
+    std::snprintf(buf, sizeof buf, "; bond strength factors mean %.4f, CV %.4f", strength_factor_mean,
+                  strength_factor_cv);
+    out += buf;
+  }
   if (scaled_mass > model_mass * (1.0 + 1e-12)) {
     std::snprintf(buf, sizeof buf, "; mass scaling: %.3f g scaled (x%.2f overall, up to x%.2f per particle)",
                   scaled_mass * 1e3, scaled_mass / model_mass, max_mass_factor);
@@ -261,9 +403,12 @@ StalkModel build_stalk(const StalkSpec& spec) {
   const auto rind = b.add_group("rind");
   const double R = 0.5 * spec.diameter;
   for (std::size_t i = 0; i < centre.size(); ++i) {
-    const double rho = std::sqrt(centre[i].y * centre[i].y + centre[i].z * centre[i].z);
-    const ParticleIndex k =
-        b.add_particle(centre[i], radius[i], out.stalk_material, rho + radius[i] >= R - spec.rind_thickness ? rind : pith);
+    const Vec3& c = centre[i];
+    const double rho = std::sqrt(c.y * c.y + c.z * c.z);
+    // Rind: the particles whose surface reaches within rind_thickness of the stalk's (local) surface.
+    const bool in_rind = spec.has_shape() ? section_depth(spec, c.x, c.y, c.z) - radius[i] <= spec.rind_thickness
+                                          : rho + radius[i] >= R - spec.rind_thickness;
+    const ParticleIndex k = b.add_particle(c, radius[i], out.stalk_material, in_rind ? rind : pith);
     if (!scale.empty() && scale[i] != 1.0) {
       b.set_bond_scale(k, scale[i]);
       ++out.stats.fine_particles;
@@ -290,6 +435,11 @@ StalkModel build_stalk(const StalkSpec& spec) {
       b.bond_direction(out.stalk_material, axis, spec.axial_bond_angle, rb, rind);
     }
   }
+  if (spec.has_strength_scatter()) {
+    const double m = spec.strength_weibull_modulus;
+    const std::uint64_t seed = spec.strength_weibull_seed;
+    b.set_bond_strength_factor([m, seed](ParticleIndex i, ParticleIndex j) { return weibull_strength_factor(m, seed, i, j); });
+  }
   b.set_density_scale(spec.density_scale);
   out.model = b.build();
 
@@ -300,11 +450,18 @@ StalkModel build_stalk(const StalkSpec& spec) {
   st.mean_coordination = st.particles ? 2.0 * st.bonds / st.particles : 0.0;
   double vol = 0.0;
   for (double r : m.radius) vol += (4.0 / 3.0) * kPi * r * r * r;
-  const double cyl = kPi * R * R * spec.length;
+  const double cyl = kPi * R * R * spec.length * (1.0 + spec.taper * spec.taper / 12.0);  // envelope_volume()
   st.solid_fraction = vol / cyl;
   st.model_mass = m.total_mass_unscaled();
   st.scaled_mass = m.total_mass();
   st.real_mass = spec.material.density * cyl;
+  if (!m.bond_strength_factor.empty()) {
+    double sum = 0.0, sum2 = 0.0;
+    for (double w : m.bond_strength_factor) sum += w;
+    st.strength_factor_mean = sum / m.n_bonds();
+    for (double w : m.bond_strength_factor) sum2 += (w - st.strength_factor_mean) * (w - st.strength_factor_mean);
+    st.strength_factor_cv = m.n_bonds() > 1 ? std::sqrt(sum2 / (m.n_bonds() - 1)) / st.strength_factor_mean : 0.0;
+  }
   return out;
 }
 

@@ -4,6 +4,7 @@
 // levels up to 0.215 mm) on a face-centred cubic lattice: the same stalk as the peer benchmark.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -44,6 +45,31 @@ struct StalkSpec {
   double axial_tensile_strength_factor = 1.0;
   bool has_axial_bonds() const { return axial_bond_angle > 0.0; }
   BondParams axial_bond(const BondParams& from) const;  // `from` with the axial factors applied
+  // Bond-strength scatter (DESIGN.md lists Weibull strength scatter among the unmodelled effects): each bond's
+  // sigma_max and tau_max times one factor w, Weibull-distributed with modulus (shape) m and normalised to mean 1
+  // (dem/strength_scatter.h): the mean strength stays and CV(w) = sqrt(Gamma(1+2/m)/Gamma(1+1/m)^2 - 1) (0.36 at
+  // m = 3, 0.15 at m = 8). A bond's factor comes from a hash of the seed and its two particle indices, so it is
+  // the same for any thread count and on every rebuild. The factor applies on top of the rind, axial and
+  // fine-zone populations. m = 0: none (every bond its population's strengths, the paper's model).
+  double strength_weibull_modulus = 0.0;  // [-], 0 or in [0.5, 1000]
+  std::uint64_t strength_weibull_seed = 1;  // independent of the packing seed
+  bool has_strength_scatter() const { return strength_weibull_modulus > 0.0; }
+  // Cross-section shape (DESIGN.md lists taper among the unmodelled effects). The builder places particles, and
+  // assigns the rind group, against the local surface: an ellipse at x with semi-axes
+  //   a(x) = D(x)/2 sqrt((1 + e)/(1 - e))  along y,   b(x) = D(x)/2 sqrt((1 - e)/(1 + e))  along z,
+  //   D(x) = D (1 + t (x/L - 1/2)),
+  // so D is the mid-length diameter and t the relative difference of the end diameters (D(L) - D(0) = t D), and
+  // a b = D(x)^2/4: ovality keeps the section's area (that of the circle of diameter D(x)) and changes its second
+  // moments, I_y = pi a b^3 / 4 = (1 - e)/(1 + e) pi D^4/64 about y (bending under a probe along -z) and
+  // I_z = (1 + e)/(1 - e) pi D^4/64. Both 0: a cylinder of diameter D (the paper's model).
+  double taper = 0.0;                    // t [-], |t| < 1
+  double ovality = 0.0;                  // e [-], in [0, 0.5)
+  bool has_shape() const { return taper != 0.0 || ovality != 0.0; }
+  double diameter_at(double x) const { return diameter * (1.0 + taper * (x / length - 0.5)); }  // D(x) [m]
+  double half_width_y(double x) const { return 0.5 * diameter_at(x) * std::sqrt((1.0 + ovality) / (1.0 - ovality)); }
+  double half_width_z(double x) const { return 0.5 * diameter_at(x) * std::sqrt((1.0 - ovality) / (1.0 + ovality)); }
+  // Volume of the stalk's envelope: pi D^2/4 L (1 + t^2/12) (the mean of (D(x)/D)^2 over the length).
+  double envelope_volume() const;        // [m^3]
   // Fine zone (random packing only): a slab across the stalk, fine_width long and centred at fine_centre along x
   // (negative: mid-length, where the bending probe and the shear blade load it), packed with mean radius
   // fine_radius instead of particle_radius, and graded to the coarse packing over fine_transition on each side
@@ -109,7 +135,11 @@ struct StalkStats {
   double model_mass = 0.0;               // [kg] unscaled
   double scaled_mass = 0.0;              // [kg] with mass scaling (density_scale, fine_mass_scaling)
   double max_mass_factor = 1.0;          // largest particle density factor of the selective scaling [-]
-  double real_mass = 0.0;                // [kg] rho pi D^2/4 L
+  double real_mass = 0.0;                // [kg] rho pi D^2/4 L (times 1 + t^2/12 with a taper)
+  // Bond-strength scatter (StalkSpec::strength_weibull_modulus): mean and coefficient of variation of the
+  // bonds' strength factors (1 and 0 without scatter).
+  double strength_factor_mean = 1.0;     // [-]
+  double strength_factor_cv = 0.0;       // [-]
   std::string describe() const;
 };
 
@@ -123,6 +153,12 @@ struct StalkModel {
 };
 
 StalkModel build_stalk(const StalkSpec& spec);
+
+// Distance from (y, z) to the surface of the stalk's cross-section at x [m]: positive inside, negative outside
+// (the ellipse of StalkSpec::half_width_y and half_width_z; exact, after Eberly 2013, "Distance from a point to an
+// ellipse, an ellipsoid, or a hyperellipsoid"). The surface's tilt along x (taper) is left out: with |t| < 1 it
+// changes it by a factor cos(atan(t D / 2L)), within 1e-3 of 1 for the paper's stalk (L / D = 12).
+double section_depth(const StalkSpec& spec, double x, double y, double z);
 
 // Closed-form Young's modulus along a cube axis of a bonded FCC lattice under affine strain (see the derivation
 // in dem/stalk_builder.cpp): C11 = sqrt(2)(k_n+k_t)/b, C12 = (k_n-k_t)/(sqrt(2) b), E = (C11-C12)(C11+2C12)/(C11+C12),
