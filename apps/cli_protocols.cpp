@@ -69,6 +69,18 @@ void add_stalk_options(CLI::App* cmd, StalkCli& c) {
                   "axial bonds: k_n times this")->check(CLI::Range(1e-3, 1e3));
   f.value<double>(cmd, "--axial-strength-factor", STALKLAB_FIELD(axial_tensile_strength_factor), s,
                   "axial bonds: sigma_max times this")->check(CLI::Range(1e-3, 1e3));
+  f.value<double>(cmd, "--taper", STALKLAB_FIELD(taper), s,
+                  "taper t: diameter D (1 + t (x/L - 1/2)) along the stalk, D at mid-length (0: a cylinder)")
+      ->check(CLI::Range(-1.0, 1.0));
+  f.value<double>(cmd, "--ovality", STALKLAB_FIELD(ovality), s,
+                  "ovality e: elliptical section of the same area, semi-axes D/2 sqrt((1+e)/(1-e)) along y and "
+                  "D/2 sqrt((1-e)/(1+e)) along z, the bending direction (0: round)")->check(CLI::Range(0.0, 0.5));
+  f.value<double>(cmd, "--weibull-modulus", STALKLAB_FIELD(strength_weibull_modulus), s,
+                  "bond-strength scatter: each bond's sigma_max, tau_max times a mean-1 Weibull factor of this "
+                  "modulus m, 0.5 to 1000 (0: none)")
+      ->check(CLI::Range(0.0, 1e3));
+  f.value<std::uint64_t>(cmd, "--weibull-seed", STALKLAB_FIELD(strength_weibull_seed), s,
+                         "seed of the bond-strength scatter (independent of the packing's --seed)");
   f.number(cmd, "--fine-radius-mm", kMillimetres, STALKLAB_FIELD(fine_radius), s,
            "fine zone: mean particle radius of a slab at mid-length [mm] (0: none; random packing; its bonds keep the "
            "modulus)")->check(CLI::NonNegativeNumber);
@@ -209,6 +221,15 @@ void add_pick_options(CLI::App* cmd, PickCli& c) {
   f.override_value<double>(cmd, "--particle-radius-mm", units::mm, STALKLAB_FIELD(particle_radius),
                            "stalk particle radius [mm] (bonds scaled with it)")->check(CLI::Range(0.05, 2.0));
   f.override_value<std::uint64_t>(cmd, "--seed", kSi.to_si, STALKLAB_FIELD(seed), "packing seed");
+  f.override_value<double>(cmd, "--taper", kSi.to_si, STALKLAB_FIELD(taper),
+                           "stalk taper t: diameter D (1 + t (x/L - 1/2)) (0: a cylinder)")->check(CLI::Range(-1.0, 1.0));
+  f.override_value<double>(cmd, "--ovality", kSi.to_si, STALKLAB_FIELD(ovality),
+                           "stalk ovality e: elliptical section of the same area (0: round)")->check(CLI::Range(0.0, 0.5));
+  f.override_value<double>(cmd, "--weibull-modulus", kSi.to_si, STALKLAB_FIELD(weibull_modulus),
+                           "bond-strength scatter: mean-1 Weibull factors of this modulus on sigma_max, tau_max "
+                           "(0: none)")->check(CLI::Range(0.0, 1e3));
+  f.override_value<std::uint64_t>(cmd, "--weibull-seed", kSi.to_si, STALKLAB_FIELD(weibull_seed),
+                                  "seed of the bond-strength scatter");
   add_frame_options(cmd, o.frames);
 }
 

@@ -55,6 +55,11 @@ std::vector<std::string> run_args(const lab::RunRequest& q, const dem::StalkSpec
     a.insert(a.end(), {"--fine-radius-mm", num(stalk.fine_radius * 1e3), "--fine-width-mm", num(stalk.fine_width * 1e3),
                        "--fine-transition-mm", num(stalk.fine_transition * 1e3),
                        "--fine-centre-mm", num(stalk.fine_centre < 0.0 ? -1.0 : stalk.fine_centre * 1e3)});
+  if (stalk.taper != 0.0) a.insert(a.end(), {"--taper", num(stalk.taper)});
+  if (stalk.ovality != 0.0) a.insert(a.end(), {"--ovality", num(stalk.ovality)});
+  if (stalk.has_strength_scatter())
+    a.insert(a.end(), {"--weibull-modulus", num(stalk.strength_weibull_modulus), "--weibull-seed",
+                       std::to_string(stalk.strength_weibull_seed)});
   if (!ps.stalk_file.empty()) a.insert(a.end(), {"--stalk", ps.stalk_file});
   return a;
 }

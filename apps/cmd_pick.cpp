@@ -83,6 +83,8 @@ int run_pick_command(const PickOptions& opt) {
               static_cast<unsigned long long>(st.seed), d.stalk_source.c_str(), st.bond.normal_stiffness,
               st.bond.shear_stiffness, st.bond.tensile_strength, st.bond.shear_strength, st.bond.radius * 1e3,
               spec.bond_torque_feedback ? "on" : "off");
+  if (const std::string ext = lab::describe_model_extensions(st); !ext.empty())
+    std::printf("model extensions: %s\n", ext.c_str());
   std::fflush(stdout);
   if (opt.quick)
     std::printf("QUICK preview: stalk particles of %.2f mm (bond radius and stiffness scaled, lab::coarsened_stalk), "

@@ -37,6 +37,8 @@ void print_stalk(const dem::StalkSpec& s, const std::string& source) {
     std::printf("axial bonds (within %.3g deg of the stalk axis): k_n x %.4g; sigma_max x %.4g\n",
                 units::degrees(s.axial_bond_angle), s.axial_normal_stiffness_factor,
                 s.axial_tensile_strength_factor);
+  if (const std::string ext = lab::describe_model_extensions(s); !ext.empty())
+    std::printf("model extensions: %s\n", ext.c_str());
   std::fflush(stdout);
 }
 

@@ -264,6 +264,10 @@ void apply_overrides(Design& d, const DesignOverrides& o) {
   }
   if (o.particle_radius) s.stalk = coarsened_stalk(s.stalk, *o.particle_radius);
   if (o.seed) s.stalk.seed = *o.seed;
+  if (o.taper) s.stalk.taper = *o.taper;
+  if (o.ovality) s.stalk.ovality = *o.ovality;
+  if (o.weibull_modulus) s.stalk.strength_weibull_modulus = *o.weibull_modulus;
+  if (o.weibull_seed) s.stalk.strength_weibull_seed = *o.weibull_seed;
   try {
     s.validate();
   } catch (const std::exception& e) {

@@ -13,7 +13,8 @@
 //   torque_feedback = true                #   which of its bond sets
 //   seed = 2                              #   and any key of the parameter file's [stalk] table:
 //   particle_radius_mm = 0.2              #   diameter_mm length_mm particle_radius_mm packing seed
-//                                         #   radius_spread solid_fraction
+//                                         #   radius_spread solid_fraction taper ovality weibull_modulus
+//                                         #   weibull_seed
 //
 //   [scenario]                            # optional
 //   gravity = 9.81                        #   [m/s^2] along -x
@@ -95,8 +96,14 @@ struct DesignOverrides {
   std::optional<double> grip_force;       // [N] the gripper's force limit
   std::optional<double> particle_radius;  // [m] a coarser (or finer) stalk: lab::coarsened_stalk
   std::optional<std::uint64_t> seed;      // packing seed
+  // The stalk's model extensions (dem::StalkSpec: taper, ovality, bond-strength scatter).
+  std::optional<double> taper;            // [-]
+  std::optional<double> ovality;          // [-]
+  std::optional<double> weibull_modulus;  // [-] 0: no scatter
+  std::optional<std::uint64_t> weibull_seed;
   bool empty() const {
-    return !wedge_angle && !edge_radius && !sliding_angle && !blade_speed && !grip_force && !particle_radius && !seed;
+    return !wedge_angle && !edge_radius && !sliding_angle && !blade_speed && !grip_force && !particle_radius && !seed &&
+           !taper && !ovality && !weibull_modulus && !weibull_seed;
   }
 };
 void apply_overrides(Design& design, const DesignOverrides& overrides);

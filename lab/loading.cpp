@@ -6,6 +6,7 @@
 
 #include "dem/bond_law.h"
 #include "dem/constants.h"
+#include "dem/strength_scatter.h"
 #include "common/units.h"
 
 namespace stalklab::lab {
@@ -157,6 +158,35 @@ nlohmann::json stalk_json(const dem::StalkSpec& spec, const dem::StalkStats& sta
           {"axial_bond_angle_deg", units::degrees(spec.axial_bond_angle)},
           {"axial_bond_normal_stiffness_factor", spec.axial_normal_stiffness_factor},
           {"axial_bond_tensile_strength_factor", spec.axial_tensile_strength_factor}};
+  // The model extensions, named only when on (a run without them writes what it always wrote).
+  std::vector<std::string> extensions;
+  const double L = spec.length;
+  if (spec.taper != 0.0) {
+    extensions.push_back("taper");
+    j["taper"] = {{"t", spec.taper},
+                  {"diameter_at_x0_m", spec.diameter_at(0.0)},
+                  {"diameter_at_mid_m", spec.diameter_at(0.5 * L)},
+                  {"diameter_at_xL_m", spec.diameter_at(L)}};
+  }
+  if (spec.ovality != 0.0) {
+    const double e = spec.ovality;
+    extensions.push_back("ovality");
+    j["ovality"] = {{"e", e},
+                    {"semi_axis_y_m", spec.half_width_y(0.5 * L)},
+                    {"semi_axis_z_m", spec.half_width_z(0.5 * L)},
+                    {"second_moment_y_over_round", (1.0 - e) / (1.0 + e)},
+                    {"second_moment_z_over_round", (1.0 + e) / (1.0 - e)}};
+  }
+  if (spec.has_strength_scatter()) {
+    extensions.push_back("strength_scatter");
+    j["strength_scatter"] = {{"distribution", "weibull, mean 1"},
+                             {"weibull_modulus", spec.strength_weibull_modulus},
+                             {"seed", spec.strength_weibull_seed},
+                             {"cv_closed_form", dem::weibull_cv(spec.strength_weibull_modulus)},
+                             {"factor_mean", stats.strength_factor_mean},
+                             {"factor_cv", stats.strength_factor_cv}};
+  }
+  if (!extensions.empty()) j["model_extensions"] = extensions;
   if (spec.has_fine_zone())
     j["fine_zone"] = {{"particle_radius_m", spec.fine_radius},
                       {"width_m", spec.fine_width},
@@ -166,6 +196,31 @@ nlohmann::json stalk_json(const dem::StalkSpec& spec, const dem::StalkStats& sta
                       {"mass_scaling", spec.fine_mass_scaling},
                       {"max_mass_factor", stats.max_mass_factor}};
   return j;
+}
+
+std::string describe_model_extensions(const dem::StalkSpec& spec) {
+  std::string out;
+  char buf[240];
+  auto add = [&](const char* text) { out += (out.empty() ? "" : "; ") + std::string(text); };
+  if (spec.taper != 0.0) {
+    std::snprintf(buf, sizeof buf, "taper t = %.4g (D %.3f mm at x = 0, %.3f mm at x = L)", spec.taper,
+                  spec.diameter_at(0.0) * 1e3, spec.diameter_at(spec.length) * 1e3);
+    add(buf);
+  }
+  if (spec.ovality != 0.0) {
+    const double e = spec.ovality;
+    std::snprintf(buf, sizeof buf, "ovality e = %.4g (semi-axes %.3f mm along y, %.3f mm along z; I_y x %.4g)", e,
+                  spec.half_width_y(0.5 * spec.length) * 1e3, spec.half_width_z(0.5 * spec.length) * 1e3,
+                  (1.0 - e) / (1.0 + e));
+    add(buf);
+  }
+  if (spec.has_strength_scatter()) {
+    std::snprintf(buf, sizeof buf, "bond-strength scatter: Weibull m = %.4g, mean 1, CV %.4g (seed %llu)",
+                  spec.strength_weibull_modulus, dem::weibull_cv(spec.strength_weibull_modulus),
+                  static_cast<unsigned long long>(spec.strength_weibull_seed));
+    add(buf);
+  }
+  return out;
 }
 
 nlohmann::json bond_json(const dem::BondParams& bond) {

@@ -127,5 +127,8 @@ dem::StalkSpec with_elastic_contacts(dem::StalkSpec stalk);
 // The stalk and bond blocks of every protocol's summary.json (keys carry units).
 nlohmann::json stalk_json(const dem::StalkSpec& spec, const dem::StalkStats& stats);
 nlohmann::json bond_json(const dem::BondParams& bond);
+// The stalk's model extensions that are on (taper, ovality, bond-strength scatter), in words for a run's log;
+// empty when none is. stalk_json names them under "model_extensions", each with its own block.
+std::string describe_model_extensions(const dem::StalkSpec& spec);
 
 }  // namespace stalklab::lab

@@ -22,7 +22,10 @@ struct ShearRig {
   double x_mid = 0.0;
 };
 
-ShearRig make_shear_rig(dem::Simulation& sim, const ShearRigSpec& spec, const LoadProfile& profile) {
+// `local`: a stalk whose section varies along x (taper, ovality: dem::StalkSpec::has_shape) rests on the supports
+// and meets the blade where they are, so their heights come from the particles under them; a cylinder's lowest
+// and highest points are the same anywhere along it, and come from the whole stalk.
+ShearRig make_shear_rig(dem::Simulation& sim, const ShearRigSpec& spec, const LoadProfile& profile, bool local) {
   const auto& x = sim.state().position;
   const auto& r = sim.model().radius;
   double lo = std::numeric_limits<double>::max(), hi = -lo, bottom = lo, top = -lo;
@@ -34,6 +37,16 @@ ShearRig make_shear_rig(dem::Simulation& sim, const ShearRigSpec& spec, const Lo
   }
   ShearRig rig;
   rig.x_mid = 0.5 * (lo + hi);
+  if (local) {
+    bottom = std::numeric_limits<double>::max();
+    top = -bottom;
+    const double support_reach = 0.5 * spec.slot + spec.support_length;
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      const double dx = std::abs(x[i].x - rig.x_mid);
+      if (dx <= support_reach + r[i]) bottom = std::min(bottom, x[i].z - r[i]);
+      if (dx <= 0.5 * spec.blade.thickness + r[i]) top = std::max(top, x[i].z + r[i]);
+    }
+  }
   // Two support blocks, their top faces at the stalk's lowest point, leaving the slot at mid-length.
   auto block = [&](const char* name, double x0, double x1) {
     dem::MeshBody body;
@@ -73,7 +86,10 @@ void ShearSpec::validate() const {
     bad("peak_filter_window", peak_filter_window, "0 to 5e-3 m of travel");
   if (!(ramp >= 0.0)) bad("ramp", ramp, ">= 0 m");
   if (!(rig.slot > rig.blade.thickness)) bad("slot", rig.slot, "> blade thickness");
-  if (!(rig.blade.width > stalk.diameter)) bad("blade.width", rig.blade.width, "> stalk diameter");
+  // The blade spans the stalk's width along y: D, or 2 a(x) at the thick end of a shaped stalk.
+  const double stalk_width =
+      stalk.has_shape() ? 2.0 * std::max(stalk.half_width_y(0.0), stalk.half_width_y(stalk.length)) : stalk.diameter;
+  if (!(rig.blade.width > stalk_width)) bad("blade.width", rig.blade.width, "> stalk width along y");
   if (!(rig.support_length > 0.0)) bad("support_length", rig.support_length, "> 0 m");
   if (!(rig.support_thickness > 0.0)) bad("support_thickness", rig.support_thickness, "> 0 m");
 }
@@ -106,7 +122,7 @@ ShearResult run_shear(const ShearSpec& spec, const ShearObserver& observer) {
   ShearRigSpec rig_spec = spec.rig;
   rig_spec.material = stalk.tool_material;
   const LoadProfile profile = spec.profile();
-  const ShearRig rig = make_shear_rig(sim, rig_spec, profile);
+  const ShearRig rig = make_shear_rig(sim, rig_spec, profile, spec.stalk.has_shape());
   sim.initialize();
 
   ShearResult res;

@@ -99,6 +99,17 @@ bool read_stalk_table(const config::Reader& r, dem::StalkSpec& spec) {
   read_number(r, {"radius_spread", 1.0, "0 <= spread < 0.5", -1e-300}, spec.radius_spread);
   read_number(r, {"solid_fraction", 1.0, "0.2 < phi <= 0.64", 0.2}, spec.solid_fraction);
   if (spec.radius_spread < 0.0) spec.radius_spread = 0.0;
+  // The model extensions (dem::StalkSpec: taper, ovality, bond-strength scatter), each off at 0.
+  if (const auto q = r.number("taper", 1.0, "-1 < t < 1 (0: none)"))
+    spec.taper = r.within(*q, std::nextafter(-1.0, 0.0), std::nextafter(1.0, 0.0), "-1 < t < 1 (0: none)");
+  if (const auto q = r.number("ovality", 1.0, "0 <= e < 0.5 (0: round)"))
+    spec.ovality = r.within(*q, 0.0, std::nextafter(0.5, 0.0), "0 <= e < 0.5 (0: round)");
+  if (const auto q = r.number("weibull_modulus", 1.0, "0 (no scatter) or 0.5 <= m <= 1000")) {
+    spec.strength_weibull_modulus = r.within(*q, 0.0, 1e3, "0 (no scatter) or 0.5 <= m <= 1000");
+    if (spec.strength_weibull_modulus > 0.0 && spec.strength_weibull_modulus < 0.5)
+      r.fail("weibull_modulus", "out of range (valid: 0 (no scatter) or 0.5 <= m <= 1000)");
+  }
+  if (const auto seed = r.integer("weibull_seed", 0)) spec.strength_weibull_seed = static_cast<std::uint64_t>(*seed);
   const std::vector<std::string>& keys = r.looked_up();
   return std::any_of(keys.begin() + static_cast<std::ptrdiff_t>(first), keys.end(),
                      [&](const std::string& k) { return r.has(k); });
@@ -217,6 +228,11 @@ std::string to_stalk_toml(const StalkParameters& p, const std::string& header_co
      << "seed = " << s.seed << "\n"
      << "radius_spread = " << full(s.radius_spread) << "\n"
      << "solid_fraction = " << full(s.solid_fraction) << "\n";
+  if (s.taper != 0.0) os << "taper = " << full(s.taper) << "  # D(x) = D (1 + t (x/L - 1/2))\n";
+  if (s.ovality != 0.0) os << "ovality = " << full(s.ovality) << "  # elliptical section, area kept\n";
+  if (s.has_strength_scatter())
+    os << "weibull_modulus = " << full(s.strength_weibull_modulus) << "  # bond-strength scatter\n"
+       << "weibull_seed = " << s.strength_weibull_seed << "\n";
   if (s.has_fine_zone()) {
     os << "\n[fine_zone]  # a slab packed finer; its bonds keep the modulus (R_B x lambda, k_n, k_t / lambda)\n"
        << "particle_radius_mm = " << full(s.fine_radius * 1e3) << "\n"

@@ -15,6 +15,12 @@
 //   seed = 1                        # random packing
 //   radius_spread = 0.1             # random packing: radii uniform in r (1 +- spread)
 //   solid_fraction = 0.58           # random packing target
+//   taper = 0.0                     # optional: D(x) = D (1 + t (x/L - 1/2)), -1 < t < 1 (0: a cylinder)
+//   ovality = 0.0                   # optional: elliptical section, 0 <= e < 0.5 (0: round): semi-axes
+//                                   #   D/2 sqrt((1+e)/(1-e)) along y, D/2 sqrt((1-e)/(1+e)) along z (the area kept)
+//   weibull_modulus = 0             # optional: bond-strength scatter, each bond's sigma_max and tau_max times a
+//                                   #   mean-1 Weibull factor of this modulus: 0 (none) or 0.5 to 1000
+//   weibull_seed = 1                # its seed (independent of the packing's)
 //
 //   [bond]                          # bonds of runs with bond torque feedback on (the default)
 //   normal_stiffness_N_per_m3 = 7.201e11
@@ -74,7 +80,7 @@ struct StalkParameters {
 StalkParameters parse_stalk_toml(std::string_view text, const std::string& source_name,
                                  const StalkParameters& base = {});
 StalkParameters load_stalk_toml(const std::filesystem::path& path, const StalkParameters& base = {});
-// Reads the keys of a [stalk] table (geometry and packing, above) over `spec`, for the parameter file and for a
+// Reads the keys of a [stalk] table (geometry, packing and the model extensions above) over `spec`, for the parameter file and for a
 // design file's [stalk] table; the caller finishes the reader. Returns whether any of the keys was given. Throws
 // config::ConfigError.
 bool read_stalk_table(const config::Reader& r, dem::StalkSpec& spec);

@@ -81,7 +81,11 @@ TEST(CliStalk, EveryOptionLandsInItsOwnField) {
       {{"--axial-bond-angle-deg", "30"},
        [](const dem::StalkSpec& s) { return s.axial_bond_angle == units::radians(30.0); }},
       {{"--fine-centre-mm", "4"}, [](const dem::StalkSpec& s) { return s.fine_centre == units::mm(4); }},
-      {{"--fine-mass-scaling", "0.5"}, [](const dem::StalkSpec& s) { return s.fine_mass_scaling == 0.5; }}};
+      {{"--fine-mass-scaling", "0.5"}, [](const dem::StalkSpec& s) { return s.fine_mass_scaling == 0.5; }},
+      {{"--taper", "0.15"}, [](const dem::StalkSpec& s) { return s.taper == 0.15; }},
+      {{"--ovality", "0.05"}, [](const dem::StalkSpec& s) { return s.ovality == 0.05; }},
+      {{"--weibull-modulus", "5"}, [](const dem::StalkSpec& s) { return s.strength_weibull_modulus == 5.0; }},
+      {{"--weibull-seed", "23"}, [](const dem::StalkSpec& s) { return s.strength_weibull_seed == 23u; }}};
   for (const Case& c : cases) {
     CLI::App app;
     StalkCli stalk;
@@ -106,6 +110,18 @@ TEST(CliStalk, EveryOptionLandsInItsOwnField) {
     }
     if (c.args[0] != "--tau-max") {
       EXPECT_EQ(s.bond.shear_strength, base.bond.shear_strength) << c.args[0];
+    }
+    if (c.args[0] != "--taper") {
+      EXPECT_EQ(s.taper, base.taper) << c.args[0];
+    }
+    if (c.args[0] != "--ovality") {
+      EXPECT_EQ(s.ovality, base.ovality) << c.args[0];
+    }
+    if (c.args[0] != "--weibull-modulus") {
+      EXPECT_EQ(s.strength_weibull_modulus, base.strength_weibull_modulus) << c.args[0];
+    }
+    if (c.args[0] != "--weibull-seed") {
+      EXPECT_EQ(s.strength_weibull_seed, base.strength_weibull_seed) << c.args[0];
     }
   }
 }
@@ -157,6 +173,33 @@ TEST(CliPick, OverridesAreSetOnlyWhenGiven) {
   EXPECT_FALSE(o.overrides.sliding_angle.has_value());
   EXPECT_FALSE(o.overrides.particle_radius.has_value());
   EXPECT_FALSE(o.overrides.grip_force.has_value());
+  EXPECT_FALSE(o.overrides.taper.has_value());
+  EXPECT_FALSE(o.overrides.weibull_modulus.has_value());
+}
+
+TEST(CliPick, StalkModelExtensionsLandInTheirOverrides) {
+  CLI::App app;
+  PickCli pick;
+  add_pick_options(&app, pick);
+  parse(app, {"--taper", "-0.2", "--ovality", "0.1", "--weibull-modulus", "4", "--weibull-seed", "5"});
+  const PickOptions o = to_pick_options(pick);
+  EXPECT_EQ(o.overrides.taper, -0.2);
+  EXPECT_EQ(o.overrides.ovality, 0.1);
+  EXPECT_EQ(o.overrides.weibull_modulus, 4.0);
+  EXPECT_EQ(o.overrides.weibull_seed, 5u);
+  EXPECT_FALSE(o.overrides.seed.has_value());
+  EXPECT_FALSE(o.overrides.empty());
+}
+
+TEST(CliShear, TakesTheStalkModelExtensions) {
+  CLI::App app;
+  ShearCli shear;
+  add_shear_options(&app, shear);
+  parse(app, {"--ovality", "0.2", "--weibull-modulus", "3"});
+  const ShearOptions o = to_shear_options(shear);
+  EXPECT_EQ(o.spec.stalk.ovality, 0.2);
+  EXPECT_EQ(o.spec.stalk.strength_weibull_modulus, 3.0);
+  EXPECT_EQ(o.spec.stalk.taper, 0.0);
 }
 
 TEST(CliCalibrate, TorqueFeedbackSettingsRunInTheirOrderAndDefaultToOn) {

@@ -302,6 +302,32 @@ TEST(StalkParams, RoundTripKeepsEveryValue) {
   EXPECT_EQ(text.find("centre_mm"), std::string::npos);
 }
 
+// The model extensions (taper, ovality, bond-strength scatter) are [stalk] keys: read, and written back only when
+// on, so that a file without them reads and writes as before.
+TEST(StalkParams, ModelExtensionsRoundTripAndAreWrittenOnlyWhenOn) {
+  StalkParameters p;
+  p.spec.taper = -0.125;
+  p.spec.ovality = 0.0625;
+  p.spec.strength_weibull_modulus = 4.5;
+  p.spec.strength_weibull_seed = 11;
+  const std::string text = to_stalk_toml(p, "extensions");
+  const StalkParameters q = parse_stalk_toml(text, "x.toml");
+  EXPECT_EQ(q.spec.taper, -0.125);
+  EXPECT_EQ(q.spec.ovality, 0.0625);
+  EXPECT_EQ(q.spec.strength_weibull_modulus, 4.5);
+  EXPECT_EQ(q.spec.strength_weibull_seed, 11u);
+  EXPECT_EQ(q.for_feedback(false).taper, -0.125);  // geometry and scatter hold for both bond sets
+
+  const std::string plain = to_stalk_toml(StalkParameters{}, "plain");
+  for (const char* key : {"taper", "ovality", "weibull_modulus", "weibull_seed"})
+    EXPECT_EQ(plain.find(key), std::string::npos) << key;
+  const StalkParameters r = parse_stalk_toml("[stalk]\ntaper = 0.2\nweibull_modulus = 8\n", "y.toml");
+  EXPECT_EQ(r.spec.taper, 0.2);
+  EXPECT_EQ(r.spec.ovality, 0.0);
+  EXPECT_EQ(r.spec.strength_weibull_modulus, 8.0);
+  EXPECT_EQ(r.spec.strength_weibull_seed, 1u);
+}
+
 TEST(StalkParams, AbsentKeysKeepTheBaseAndOffInheritsBond) {
   const StalkParameters q = parse_stalk_toml("[bond]\ntensile_strength_Pa = 2e7\n[bond_feedback_off]\nshear_strength_Pa = 1e6\n",
                                              "y.toml");
@@ -345,6 +371,13 @@ TEST(StalkParams, BadFilesNameFileTableAndKey) {
   expect_error(random + "[fine_zone]\nparticle_radius_mm = 0.1\ncentre_mm = 50\n",
                "bad.toml:fine_zone.centre_mm: must lie within the stalk");
   expect_error(random + "[fine_zone]\nradius_mm = 0.1\n", "bad.toml:fine_zone.radius_mm: unknown key");
+  expect_error("[stalk]\ntaper = 1\n", "bad.toml:stalk.taper: 1 is out of range (valid: -1 < t < 1");
+  expect_error("[stalk]\novality = 0.5\n", "bad.toml:stalk.ovality: 0.5 is out of range (valid: 0 <= e < 0.5");
+  expect_error("[stalk]\nweibull_modulus = 0.3\n", "bad.toml:stalk.weibull_modulus: out of range (valid: 0 (no scatter) or 0.5 <= m <= 1000)");
+  expect_error("[stalk]\nweibull_modulus = -2\n", "bad.toml:stalk.weibull_modulus: -2 is out of range");
+  expect_error("[stalk]\nweibull_seed = -1\n", "bad.toml:stalk.weibull_seed");
+  expect_error("[stalk]\nparticle_radius_mm = 0.8\ntaper = 0.9\novality = 0.4\n",
+               "bad.toml: stalk.taper = 0.9 is invalid (valid: a narrowest stalk width");
   expect_error("[bond\n", "bad.toml:1:");
   expect_error("bond = 3\n", "expected a table [bond]");
   EXPECT_THROW(load_stalk_toml("/nonexistent/stalk.toml"), StalkParamsError);

@@ -302,6 +302,27 @@ TEST(DesignFile, TheBundledDesignsLoadAndTheOverridesApply) {
     const double rate = (lead_travel(v.spec, t_mid + h) - lead_travel(v.spec, t_mid - h)) / (2 * h);
     EXPECT_NEAR(rate, 0.1, 0.002);
     EXPECT_NEAR(v.spec.max_time, d.spec.max_time * 2.0, 0.1 * d.spec.max_time);  // 200 -> 100 mm/s
+    // The stalk's model extensions land in the stalk; a bad one is refused with the design named.
+    Design e = d;
+    DesignOverrides ext;
+    ext.taper = 0.1;
+    ext.ovality = 0.05;
+    ext.weibull_modulus = 6.0;
+    ext.weibull_seed = 9;
+    apply_overrides(e, ext);
+    EXPECT_EQ(e.spec.stalk.taper, 0.1);
+    EXPECT_EQ(e.spec.stalk.ovality, 0.05);
+    EXPECT_EQ(e.spec.stalk.strength_weibull_modulus, 6.0);
+    EXPECT_EQ(e.spec.stalk.strength_weibull_seed, 9u);
+    Design bad = d;
+    DesignOverrides oval;
+    oval.ovality = 0.7;
+    try {
+      apply_overrides(bad, oval);
+      ADD_FAILURE() << "ovality 0.7 accepted";
+    } catch (const DesignError& err) {
+      EXPECT_NE(std::string(err.what()).find("stalk.ovality"), std::string::npos) << err.what();
+    }
   }
   EXPECT_TRUE(scissors);
 }

@@ -102,6 +102,28 @@ TEST(ShearTest, WeakStalkIsSeveredAndStrongStalkIsOnlyDented) {
   EXPECT_TRUE(j["travel_at_severance_m"].is_null());
 }
 
+// A shaped stalk meets the blade at once: the blade starts at the highest point under it, not at the stalk's
+// highest (t = 0.6 on 6 mm puts the thick end's top 0.55 mm above the mid-length's, more than the stroke here).
+// The summary names the taper.
+TEST(ShearTest, TaperedStalkMeetsTheBladeAtOnceAndItsSummaryNamesTheTaper) {
+  ShearSpec s = small_spec();
+  s.stalk.taper = 0.6;
+  s.stroke = 0.4e-3;
+  const ShearResult r = run_shear(s);
+  double first_touch = -1.0;
+  for (const ShearPoint& p : r.curve)
+    if (p.force > 0.0) {
+      first_touch = p.travel;
+      break;
+    }
+  EXPECT_GE(first_touch, 0.0) << "the blade never touched the stalk";
+  EXPECT_LT(first_touch, 0.05e-3);
+  const nlohmann::json j = r.summary(s);
+  EXPECT_EQ(j["stalk"]["model_extensions"], nlohmann::json::array({"taper"}));
+  EXPECT_DOUBLE_EQ(j["stalk"]["taper"]["t"].get<double>(), 0.6);
+  EXPECT_FALSE(run_shear(small_spec()).summary(small_spec())["stalk"].contains("model_extensions"));
+}
+
 // The cutting energy is the blade's work: the trapezoid integral of force over travel from the curve agrees with
 // it (the curve is sampled, so within a few per cent).
 TEST(ShearTest, EnergyIsTheIntegralOfForceOverTravel) {
