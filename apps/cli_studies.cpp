@@ -98,7 +98,7 @@ void add_gap_diagnose_options(CLI::App* cmd, GapDiagnoseOptions& o) {
   cmd->add_option("--stalk", o.stalk_file, "base stalk parameter file (default: the default stalk)")->check(CLI::ExistingFile);
   cmd->add_option_function<double>("--particle-radius-mm", [&o](double v) { o.particle_radius = v * 1e-3; },
                                    "particle radius of the diagnosis's model [mm]")
-      ->default_str("0.5")->check(CLI::Range(0.1, 2.0));
+      ->default_str("0.35")->check(CLI::Range(0.1, 2.0));
   cmd->add_option("--packings", o.packings, "packing seeds of the surrogate (1..N)")->capture_default_str()->check(CLI::Range(2, 50));
   cmd->add_option("-j,--jobs", o.jobs, "engine runs at a time (one thread each)")->capture_default_str()->check(CLI::Range(1, 256));
   cmd->add_option("--bootstrap", o.bootstrap, "bootstrap resamples")->capture_default_str()->check(CLI::Range(100, 100000));
@@ -120,7 +120,7 @@ void add_gap_blindtest_options(CLI::App* cmd, GapBlindtestOptions& o) {
                   "covariate:moisture, second_population, weibull_scatter, rate, taper, ovality)");
   cmd->add_option_function<double>("--particle-radius-mm", [&o](double v) { o.particle_radius = v * 1e-3; },
                                    "particle radius of the model [mm]")
-      ->default_str("0.5")->check(CLI::Range(0.1, 2.0));
+      ->default_str("0.35")->check(CLI::Range(0.1, 2.0));
   cmd->add_flag("--json", o.json, "print only the JSON object on stdout");
 }
 

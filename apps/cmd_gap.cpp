@@ -89,6 +89,9 @@ int run_gap_diagnose_command(const GapDiagnoseOptions& opt) {
     span /= static_cast<double>(rows.size());
     gap::SurrogatePlan plan;
     plan.packings = opt.packings;
+    plan.length = 0.0;
+    for (int i : rows) plan.length += data.samples[i].length;
+    plan.length /= static_cast<double>(rows.size());
     plan.diameter = dia;
     plan.span = span;
     say(std::string(gap::to_string(kind)) + ": " + std::to_string(rows.size()) + " samples; surrogate of the model (" +
@@ -128,6 +131,7 @@ int run_gap_diagnose_command(const GapDiagnoseOptions& opt) {
         q.test = kind;
         q.stalk = kind == gap::TestKind::kBend ? runner.protocol().bend.stalk : runner.protocol().shear.stalk;
         q.stalk.diameter = dia;
+        if (kind == gap::TestKind::kBend) q.stalk.length = std::max(plan.length, s->span + 4e-3);
         q.span = s->span;
         gap::KnobLevels u{};
         u[static_cast<int>(gap::Knob::kStiffness)] = d.recalibration[0];

@@ -13,7 +13,7 @@ struct GapDiagnoseOptions {
   std::string calibrate_on;          // COLUMN=VALUE: the base recalibration on those samples, the diagnosis on the rest
   std::string effects;               // comma-separated effect ids (empty: every candidate)
   std::string stalk_file;            // base stalk parameter file (default: the default stalk)
-  double particle_radius = 0.5e-3;   // [m] of the diagnosis's model (coarse: bending strength does not depend on it)
+  double particle_radius = 0.35e-3;  // [m] of the diagnosis's model (coarse: bending strength does not depend on it)
   int packings = 4;
   int jobs = 2;
   int bootstrap = 2000;
@@ -32,7 +32,7 @@ struct GapBlindtestOptions {
   int jobs = 2;
   bool json = false;
   std::string hidden;                // comma-separated hidden-effect catalogue (empty: the default)
-  double particle_radius = 0.5e-3;   // [m] of the model
+  double particle_radius = 0.35e-3;  // [m] of the model
 };
 int run_gap_blindtest_command(const GapBlindtestOptions& opt);
 

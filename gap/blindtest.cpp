@@ -210,6 +210,40 @@ TruthKey generate_trial(SimRunner& truth, int trial, const BlindTestOptions& opt
        << (last.ok ? "ok" : last.status);
     progress(os.str());
   });
+  // The effect's signature for the localisation oracle: paired runs averaged over three packings.
+  if (has_effect) {
+    SampleContext c1;
+    c1.z["moisture"] = 1.0;
+    c1.log_speed = 1.0;
+    std::vector<SimRequest> sreq;
+    for (int k = 0; k < 3; ++k) {
+      SimRequest r;
+      r.test = TestKind::kBend;
+      r.stalk = base;
+      r.stalk.seed = 200000 + 1000 * static_cast<std::uint64_t>(trial) + static_cast<std::uint64_t>(k);
+      r.span = proto.bend.rig.span;
+      r.label = "trial " + std::to_string(trial) + " signature, packing " + std::to_string(k + 1) + " without";
+      SimRequest w = r;
+      apply_knobs(effect.knobs(key.theta, c1), w.stalk);
+      w.label = "trial " + std::to_string(trial) + " signature, packing " + std::to_string(k + 1) + " with";
+      sreq.push_back(r);
+      sreq.push_back(w);
+    }
+    const std::vector<SimResult> sres = truth.run(sreq);
+    FeatureValues sum{};
+    std::array<int, kFeatureCount> cnt{};
+    for (int k = 0; k < 3; ++k) {
+      if (!sres[2 * k].ok || !sres[2 * k + 1].ok) continue;
+      try {
+        const FeatureValues a = curve_feature_values(extract_features(sres[2 * k + 1].curve), TestKind::kBend, proto.bend.rig.span, base.diameter);
+        const FeatureValues b = curve_feature_values(extract_features(sres[2 * k].curve), TestKind::kBend, proto.bend.rig.span, base.diameter);
+        for (int f = 0; f < kFeatureCount; ++f)
+          if (std::isfinite(a[f]) && std::isfinite(b[f])) sum[f] += a[f] - b[f], ++cnt[f];
+      } catch (const DataError&) {
+      }
+    }
+    for (int f = 0; f < kFeatureCount; ++f) key.signature[f] = cnt[f] > 0 ? sum[f] / cnt[f] : std::numeric_limits<double>::quiet_NaN();
+  }
   const int stride = has_effect ? 2 : 1;
   std::ostringstream manifest;
   manifest << "# blind-test trial " << trial << ": bending samples made by the engine; the hidden effect's key is\n"
@@ -246,18 +280,12 @@ TruthKey generate_trial(SimRunner& truth, int trial, const BlindTestOptions& opt
 namespace {
 
 std::string oracle_phase_of(const TruthKey& key, const Diagnosis& d) {
-  std::array<double, kFeatureCount> ms{};
-  std::array<int, kFeatureCount> n{};
-  for (std::size_t i = 0; i < key.contribution.size(); ++i)
-    for (int f = 0; f < kFeatureCount; ++f)
-      if (std::isfinite(key.contribution[i][f])) {
-        const double z = key.contribution[i][f] / d.noise_sd[f];
-        ms[f] += z * z, ++n[f];
-      }
   int best = -1;
   double top = 0.0;
-  for (int f = 0; f < kFeatureCount; ++f)
-    if (n[f] > 0 && ms[f] / n[f] > top) top = ms[f] / n[f], best = f;
+  for (int f = 0; f < kFeatureCount; ++f) {
+    const double z = std::abs(key.signature[f]) / d.noise_sd[f];
+    if (std::isfinite(z) && z > top) top = z, best = f;
+  }
   return best < 0 ? std::string() : to_string(feature_info(best).phase);
 }
 
@@ -329,6 +357,8 @@ BlindTestResult run_blindtest(SimRunner& model, SimRunner& truth, const BlindTes
     // Then the key.
     nlohmann::json kj = key.to_json();
     kj["key_hash"] = tr.key_hash;
+    for (int f = 0; f < kFeatureCount; ++f)
+      kj["signature"][feature_info(f).name] = std::isfinite(key.signature[f]) ? nlohmann::json(key.signature[f]) : nlohmann::json();
     write_text(dir / "key.json", kj.dump(2));
     tr.hidden = key.effect;
     tr.theta = key.theta;

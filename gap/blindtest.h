@@ -80,6 +80,9 @@ struct TruthKey {
   std::string salt;
   std::vector<FeatureValues> contribution;  // per sample: features with the effect minus without (engine, clean)
   std::vector<std::string> sample_ids;
+  // The effect's systematic signature: features with it minus without, averaged over three packings (seeds
+  // 200000 + 1000 trial + k) at the mean sample and at z = +1, one e-fold of speed (engine runs, not surrogates).
+  FeatureValues signature{};
   std::string oracle_phase;
   nlohmann::json to_json() const;
   std::string hash() const;          // SHA-256 hex of to_json().dump() without the contributions

@@ -116,6 +116,7 @@ nlohmann::json Surrogate::to_json() const {
   nlohmann::json j;
   j["test"] = to_string(test);
   j["packings"] = packings;
+  j["base_packings"] = base_packings;
   j["engine_runs"] = engine_runs;
   j["engine_wall_s"] = engine_wall_s;
   j["particle_steps"] = particle_steps;
@@ -131,6 +132,7 @@ nlohmann::json Surrogate::to_json() const {
     for (int f = 0; f < kFeatureCount; ++f) {
       kj["b1"][kFeatures[f].name] = response[k][f][0];
       kj["b2"][kFeatures[f].name] = response[k][f][1];
+      kj["resolved"][kFeatures[f].name] = static_cast<bool>(resolved[k][f]);
       nlohmann::json means = nlohmann::json::array();
       for (double v : level_mean[k][f]) means.push_back(finite(v) ? nlohmann::json(v) : nlohmann::json());
       kj["level_mean"][kFeatures[f].name] = means;
@@ -148,16 +150,19 @@ Surrogate build_surrogate(SimRunner& runner, TestKind test, const SurrogatePlan&
   dem::StalkSpec base = test == TestKind::kBend ? proto.bend.stalk : proto.shear.stalk;
   if (plan.diameter > 0.0) base.diameter = plan.diameter;
   const double span = plan.span > 0.0 ? plan.span : proto.bend.rig.span;
+  if (plan.length > 0.0) base.length = plan.length;
+  if (test == TestKind::kBend) base.length = std::max(base.length, span + 4e-3);
   std::vector<Knob> knobs = plan.knobs;
   if (knobs.empty())
     for (int k = 0; k < kKnobCount; ++k) knobs.push_back(static_cast<Knob>(k));
-  // Requests: per packing, the base and every knob level.
+  // Requests: per packing, the base and every knob level; further base runs for the packing scatter.
   struct Slot {
     int packing, knob, level;  // knob -1: base
   };
+  const int base_packings = std::max(plan.packings, plan.base_packings > 0 ? plan.base_packings : 2 * plan.packings);
   std::vector<SimRequest> req;
   std::vector<Slot> slots;
-  for (int p = 0; p < plan.packings; ++p) {
+  for (int p = 0; p < base_packings; ++p) {
     const std::uint64_t seed = plan.first_seed + static_cast<std::uint64_t>(p);
     SimRequest r;
     r.test = test;
@@ -167,6 +172,7 @@ Surrogate build_surrogate(SimRunner& runner, TestKind test, const SurrogatePlan&
     r.label = "base, packing " + std::to_string(seed);
     req.push_back(r);
     slots.push_back({p, -1, 0});
+    if (p >= plan.packings) continue;
     for (Knob k : knobs) {
       const KnobInfo& ki = knob_info(k);
       for (int l = 0; l < 4; ++l) {
@@ -203,20 +209,21 @@ Surrogate build_surrogate(SimRunner& runner, TestKind test, const SurrogatePlan&
     sg.particle_steps += res[i].particle_steps;
   }
   // Base and packing scatter.
-  std::vector<int> base_index(plan.packings, -1);
+  std::vector<int> base_index(base_packings, -1);
   for (std::size_t i = 0; i < slots.size(); ++i)
     if (slots[i].knob < 0) base_index[slots[i].packing] = static_cast<int>(i);
   for (int f = 0; f < kFeatureCount; ++f) {
     double sum = 0.0, sum2 = 0.0;
     int n = 0;
-    for (int p = 0; p < plan.packings; ++p)
+    for (int p = 0; p < base_packings; ++p)
       if (const double v = y[base_index[p]][f]; finite(v)) sum += v, sum2 += v * v, ++n;
     sg.base[f] = n > 0 ? sum / n : kNaN;
     sg.packing_sd[f] = n > 1 ? std::sqrt(std::max(0.0, (sum2 - sum * sum / n) / (n - 1))) : kNaN;
   }
-  for (int p = 0; p < plan.packings; ++p)
+  for (int p = 0; p < base_packings; ++p)
     if (res[base_index[p]].ok) sg.base_curves.push_back(res[base_index[p]].curve);
   sg.packings = plan.packings;
+  sg.base_packings = base_packings;
   // Knob responses: mean paired differences per level, then least squares b1 u + b2 u^2.
   for (int k = 0; k < kKnobCount; ++k)
     for (int f = 0; f < kFeatureCount; ++f) sg.level_mean[k][f].fill(kNaN);
@@ -225,27 +232,40 @@ Surrogate build_surrogate(SimRunner& runner, TestKind test, const SurrogatePlan&
     const auto& levels = knob_info(kk).levels;
     for (int f = 0; f < kFeatureCount; ++f) {
       for (int l = 0; l < 4; ++l) {
-        double sum = 0.0;
+        double sum = 0.0, sum2 = 0.0;
         int n = 0;
         for (std::size_t i = 0; i < slots.size(); ++i) {
           if (slots[i].knob != k || slots[i].level != l) continue;
           const double a = y[i][f], b = y[base_index[slots[i].packing]][f];
-          if (finite(a) && finite(b)) sum += a - b, ++n;
+          if (finite(a) && finite(b)) sum += a - b, sum2 += (a - b) * (a - b), ++n;
         }
         sg.level_mean[k][f][l] = n > 0 ? sum / n : kNaN;
+        // Standard error of the mean paired difference; with one packing, the base packing scatter times sqrt(2).
+        const double var = n > 1 ? std::max(0.0, (sum2 - sum * sum / n) / (n - 1)) : 2.0 * sg.packing_sd[f] * sg.packing_sd[f];
+        sg.level_se[k][f][l] = n > 0 ? std::sqrt(var / n) : kNaN;
       }
-      double s11 = 0, s12 = 0, s22 = 0, t1 = 0, t2 = 0;
+      // Weighted least squares of b1 u + b2 u^2 (weights 1 / se^2, floored at 1e-4 of the feature), and its Wald test.
+      Eigen::Matrix2d A = Eigen::Matrix2d::Zero();
+      Eigen::Vector2d t = Eigen::Vector2d::Zero();
       int m = 0;
       for (int l = 0; l < 4; ++l) {
-        const double d = sg.level_mean[k][f][l], u = levels[l];
-        if (!finite(d)) continue;
-        s11 += u * u, s12 += u * u * u, s22 += u * u * u * u, t1 += u * d, t2 += u * u * d, ++m;
+        const double dl = sg.level_mean[k][f][l], u = levels[l], se = sg.level_se[k][f][l];
+        if (!finite(dl) || !finite(se)) continue;
+        const double w = 1.0 / std::max(se * se, 1e-8);
+        const Eigen::Vector2d x(u, u * u);
+        A += w * x * x.transpose();
+        t += w * x * dl;
+        ++m;
       }
-      const double det = s11 * s22 - s12 * s12;
-      if (m >= 2 && std::abs(det) > 1e-30) {
-        sg.response[k][f] = {(t1 * s22 - t2 * s12) / det, (s11 * t2 - s12 * t1) / det};
-      } else if (m >= 1 && s11 > 0.0) {
-        sg.response[k][f] = {t1 / s11, 0.0};
+      sg.response[k][f] = {0.0, 0.0};
+      sg.resolved[k][f] = false;
+      if (m >= 2 && std::abs(A.determinant()) > 1e-300) {
+        const Eigen::Vector2d b = A.ldlt().solve(t);
+        const double wald = b.dot(A * b);  // b' Cov^-1 b, Cov = A^-1
+        if (wald > 9.21) {
+          sg.response[k][f] = {b[0], b[1]};
+          sg.resolved[k][f] = true;
+        }
       }
     }
   }

@@ -63,11 +63,17 @@ MeasuredSample measure(const Sample& s, const FeatureOptions& opt = {});
 struct Surrogate {
   TestKind test = TestKind::kBend;
   FeatureValues base{};                // mean over packings
-  FeatureValues packing_sd{};          // SD over packings
-  int packings = 0;
+  FeatureValues packing_sd{};          // SD over the base packings
+  int packings = 0;                    // of the knob runs
+  int base_packings = 0;               // of the base runs (the packing scatter)
   // Per knob, per feature: g(u) = b1 u + b2 u^2 (fitted to the levels' mean differences).
   std::array<std::array<std::array<double, 2>, kFeatureCount>, kKnobCount> response{};
   std::array<std::array<std::array<double, 4>, kFeatureCount>, kKnobCount> level_mean{};  // the data fitted
+  std::array<std::array<std::array<double, 4>, kFeatureCount>, kKnobCount> level_se{};    // their standard errors
+  // Whether a knob's response to a feature is resolved: the Wald test of (b1, b2) = 0 against the levels' standard
+  // errors rejects at 1 % (chi^2, 2 degrees of freedom: 9.21). An unresolved response is set to zero, so that packing
+  // noise in the differences is never read as a signature.
+  std::array<std::array<bool, kFeatureCount>, kKnobCount> resolved{};
   std::vector<Curve> base_curves;      // one per packing, for the report
   int engine_runs = 0;
   double engine_wall_s = 0.0;          // summed over the runs
@@ -78,11 +84,13 @@ struct Surrogate {
 };
 
 struct SurrogatePlan {
-  int packings = 4;                    // packing seeds 1..packings (the model's seeds)
+  int packings = 4;                    // packing seeds 1..packings (the model's seeds) of the knob runs
+  int base_packings = 0;               // of the base runs (0: twice packings): the packing scatter
   std::uint64_t first_seed = 1;
   std::vector<Knob> knobs;             // empty: all
   double diameter = 0.0;               // [m] mean sample diameter (0: the protocol stalk's)
   double span = 0.0;                   // [m] (0: the protocol's)
+  double length = 0.0;                 // [m] stalk length (0: the protocol stalk's; at least span + 4 mm)
 };
 // Builds the surrogate through `runner` (cached runs reused). `progress` gets one line per run.
 Surrogate build_surrogate(SimRunner& runner, TestKind test, const SurrogatePlan& plan,

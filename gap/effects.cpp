@@ -39,7 +39,6 @@ void apply_knobs(const KnobLevels& u, dem::StalkSpec& s) {
   if (double a = at(Knob::kDiameter); a != 0.0) s.diameter *= std::exp(a);
   if (double a = at(Knob::kRindStiffness); a != 0.0) s.rind_stiffness_factor *= std::exp(a);
   if (double a = at(Knob::kRindStrength); a != 0.0) s.rind_strength_factor *= std::exp(a);
-#ifdef STALKLAB_GAP_SHAPE_KNOBS
   if (double a = at(Knob::kWeibull); a != 0.0) {
     if (a < 0.0) throw std::invalid_argument("knob weibull: level " + std::to_string(a) + " must be >= 0 (1 / Weibull modulus)");
     s.strength_weibull_modulus = 1.0 / a;
@@ -47,9 +46,6 @@ void apply_knobs(const KnobLevels& u, dem::StalkSpec& s) {
   }
   if (double a = at(Knob::kTaper); a != 0.0) s.taper = a;
   if (double a = at(Knob::kOvality); a != 0.0) s.ovality = a;
-#else
-  if (at(Knob::kWeibull) != 0.0 || at(Knob::kTaper) != 0.0 || at(Knob::kOvality) != 0.0) throw std::invalid_argument("shape knobs not built");
-#endif
 }
 
 std::vector<SampleContext> sample_contexts(const Dataset& d) {

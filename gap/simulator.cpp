@@ -71,17 +71,16 @@ SimResult from_json(const nlohmann::json& j) {
 SimProtocol SimProtocol::coarse_preview() {
   SimProtocol p;
   dem::StalkSpec s = lab::default_stalk();
-  s.particle_radius = 0.5e-3;
+  s.particle_radius = 0.35e-3;
   s.packing = dem::Packing::kRandomDense;
   s.bond.radius = 0.9 * s.particle_radius;
   s.bond.radius_scale = 0.0;
-  s.length = 26e-3;
+  s.length = 20e-3;
   p.bend.stalk = s;
-  p.bend.rig.span = 20e-3;
+  p.bend.rig.span = 15e-3;
   p.bend.probe_speed = 0.1;
-  p.bend.stroke = 4e-3;
+  p.bend.stroke = 3e-3;
   p.shear.stalk = s;
-  p.shear.stalk.length = 20e-3;
   return p;
 }
 

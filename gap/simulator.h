@@ -23,8 +23,9 @@ namespace stalklab::gap {
 struct SimProtocol {
   lab::BendSpec bend;
   lab::ShearSpec shear;
-  // A small, fast specimen for the blind test and the suite: r 0.5 mm random packing, R_B 0.9 r, 26 mm long,
-  // 20 mm span, probe 0.1 m/s (4 s a run on one core of the machines here).
+  // A small specimen for the diagnosis's surrogates, the blind test and the suite: r 0.35 mm random packing
+  // (coordination about 6; at 0.5 mm a packing's bending force scatters by a factor of 4), R_B 0.9 r, 20 mm long,
+  // 15 mm span, probe 0.1 m/s, stroke 3 mm (the run ends 1 mm after failure): about 5 s a run on one core here.
   static SimProtocol coarse_preview();
   std::string describe() const;
 };
