@@ -1,4 +1,4 @@
-set(stalklab_dem_sources cell_grid.cpp health.cpp material.cpp model.cpp neighbor_list.cpp simulation.cpp
+set(stalklab_dem_sources cell_grid.cpp health.cpp material.cpp model.cpp neighbor_list.cpp simulation.cpp state_io.cpp
     stalk_builder.cpp time_step.cpp wall.cpp mesh_contact.cpp)
 add_library(stalklab_dem ${stalklab_dem_sources})
 add_library(stalklab::dem ALIAS stalklab_dem)

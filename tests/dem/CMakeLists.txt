@@ -14,3 +14,4 @@ if(TARGET stalklab_dem_portable)
   gtest_discover_tests(test_dem_determinism_portable DISCOVERY_MODE PRE_TEST TEST_PREFIX "portable_build."
                        PROPERTIES LABELS fast WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 endif()
+stalklab_add_test(test_dem_state_io SOURCES test_state_io.cpp LIBS stalklab::dem stalklab::geometry)
