@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -115,6 +116,11 @@ class Simulation {
   const TimeStepReport& time_step_report() const { return dt_report_; }
   const SimulationSettings& settings() const { return settings_; }
   const std::vector<BreakEvent>& breaks() const { return breaks_; }
+  // The outputs a checkpoint carries beside the State, for a run restarted from it (lab/checkpoint.h): the break
+  // log and the work done so far by each wall and mesh body (n_walls(), n_mesh_bodies() entries), so that the
+  // restarted run's records continue those of the run that wrote it. After the walls and bodies are added.
+  void restore_outputs(std::vector<BreakEvent> breaks, const std::vector<double>& wall_work,
+                       const std::vector<double>& mesh_work);
   Energies energies() const;
   double kinetic_energy() const;      // translational + rotational [J]; cheaper than energies()
   double wall_work(int w) const { return walls_[w].work; }  // work done by wall w on the particles [J]
@@ -200,5 +206,16 @@ class Simulation {
   std::vector<Vec3> position_at_build_;  // (n_particles) positions at the last list build [m]
   std::vector<BondDamping> damp_;     // (n_bonds) viscous bond damping; empty when off
 };
+
+inline void Simulation::restore_outputs(std::vector<BreakEvent> breaks, const std::vector<double>& wall_work,
+                                        const std::vector<double>& mesh_work) {
+  if (wall_work.size() != walls_.size() || mesh_work.size() != meshes_.size())
+    throw std::invalid_argument("restore_outputs: the work of " + std::to_string(wall_work.size()) + " walls and " +
+                                std::to_string(mesh_work.size()) + " mesh bodies for a simulation with " +
+                                std::to_string(walls_.size()) + " and " + std::to_string(meshes_.size()));
+  breaks_ = std::move(breaks);
+  for (std::size_t w = 0; w < walls_.size(); ++w) walls_[w].work = wall_work[w];
+  for (std::size_t k = 0; k < meshes_.size(); ++k) meshes_[k].work = mesh_work[k];
+}
 
 }  // namespace stalklab::dem

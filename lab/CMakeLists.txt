@@ -1,5 +1,6 @@
 add_library(stalklab_lab
   three_point_rig.cpp
+  checkpoint.cpp
   loading.cpp
   bend_test.cpp
   severance.cpp

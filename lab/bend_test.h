@@ -13,6 +13,7 @@
 
 #include "dem/simulation.h"
 #include "dem/stalk_builder.h"
+#include "lab/checkpoint.h"
 #include "lab/stalk_params.h"
 #include "lab/three_point_rig.h"
 
@@ -58,6 +59,8 @@ struct BendSpec {
   double dt = 0.0;                // [s], 0 = automatic
   int curve_points = 400;         // samples along the stroke
   void validate() const;          // throws std::invalid_argument naming the key
+  // Every setting by name, the stalk's included (a checkpoint's settings, lab/checkpoint.h).
+  nlohmann::json settings_json() const;
 };
 
 // The zero-speed limit of a figure that is linear in the loading speed, from runs at v and v/2 (Richardson
@@ -99,11 +102,17 @@ struct BendResult {
   dem::StalkStats stalk;
   std::vector<dem::BreakEvent> breaks;
   BondUtilisation utilisation_at_f_max;  // how near the bonds were to breaking at the peak
+  std::uint64_t state_hash = 0;   // Simulation::state_hash at the run's end
+  std::int64_t resumed_from_step = -1;  // the stroke step of the checkpoint the run continued from; -1: none
   nlohmann::json summary(const BendSpec& spec) const;  // the summary.json object (keys carry units)
 };
 
 // progress(fraction of the stroke done, result so far); called about 100 times.
 using BendProgress = std::function<void(double, const BendResult&)>;
-BendResult run_bend(const BendSpec& spec, const BendProgress& progress = {}, const StepObserver& on_step = {});
+// With `checkpoints` (lab/checkpoint.h): writes checkpoints as its policy says, or continues the run of a
+// checkpoint (refused, CheckpointError, when its settings or stalk differ from `spec`); a continued run's result
+// equals the uninterrupted run's but for wall_s and resumed_from_step. `on_step` sees only the steps it runs.
+BendResult run_bend(const BendSpec& spec, const BendProgress& progress = {}, const StepObserver& on_step = {},
+                    const RunCheckpoints& checkpoints = {});
 
 }  // namespace stalklab::lab

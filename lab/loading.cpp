@@ -1,11 +1,14 @@
 #include "lab/loading.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <stdexcept>
 
 #include "dem/bond_law.h"
 #include "dem/constants.h"
+#include "lab/checkpoint.h"
 #include "common/units.h"
 
 namespace stalklab::lab {
@@ -36,16 +39,24 @@ dem::MeshMotionFn descending_motion(const geometry::RigidTransform& start, const
 
 std::int64_t run_stroke(dem::Simulation& sim, const LoadProfile& profile, const StrokeDriver& driver, int points,
                         const std::function<void(const StrokeSample&)>& sample,
-                        const std::function<void(double, std::int64_t)>& progress, const StepObserver& on_step) {
+                        const std::function<void(double, std::int64_t)>& progress, const StepObserver& on_step,
+                        const StrokeCheckpointing* checkpointing) {
   sim.initialize();
   const double dt = sim.dt();
-  const double t_start = sim.state().time;
+  const StrokeProgress* resume = checkpointing ? checkpointing->resume : nullptr;
+  const double t_start = resume ? resume->t_start : sim.state().time;
   const auto total = static_cast<std::int64_t>(std::ceil(profile.duration() / dt));
   const std::int64_t every = std::max<std::int64_t>(1, total / std::max(1, points));
   const std::int64_t report_every = std::max<std::int64_t>(1, total / 100);
-  double force_sum = 0.0;       // reaction summed over the steps since the last sample [N]
-  std::int64_t force_steps = 0;
-  for (std::int64_t k = 1; k <= total; ++k) {
+  double force_sum = resume ? resume->force_sum : 0.0;  // reaction summed over the steps since the last sample [N]
+  std::int64_t force_steps = resume ? resume->force_steps : 0;
+  const std::int64_t k_first = resume ? resume->step + 1 : 1;
+  if (resume && (resume->step < 1 || resume->step >= total))
+    throw std::invalid_argument("run_stroke: a checkpoint at stroke step " + std::to_string(resume->step) +
+                                " does not lie inside this stroke of " + std::to_string(total) + " steps");
+  const CheckpointPolicy* policy = checkpointing && checkpointing->policy.enabled() ? &checkpointing->policy : nullptr;
+  auto last_write = std::chrono::steady_clock::now();
+  for (std::int64_t k = k_first; k <= total; ++k) {
     if (driver.before_step) driver.before_step((static_cast<double>(k) - 0.5) * dt);
     sim.step();
     if (sample) {
@@ -75,6 +86,17 @@ std::int64_t run_stroke(dem::Simulation& sim, const LoadProfile& profile, const 
       }
     }
     if (progress && (k % report_every == 0 || k == total)) progress(static_cast<double>(k) / total, k);
+    // A checkpoint after a step's records, never after the last step (the run's outputs follow at once).
+    if (policy && k < total) {
+      const auto now = std::chrono::steady_clock::now();
+      const bool by_steps = policy->every_steps > 0 && k % policy->every_steps == 0;
+      const bool by_time = policy->every_s > 0.0 && std::chrono::duration<double>(now - last_write).count() >= policy->every_s;
+      if (by_steps || by_time) {
+        checkpointing->write({k, t_start, force_sum, force_steps});
+        last_write = std::chrono::steady_clock::now();
+        if (policy->after_write && policy->after_write(k)) throw RunInterrupted(k);
+      }
+    }
   }
   return total;
 }

@@ -59,11 +59,17 @@ struct StrokeDriver {
 // the last step (frames, snapshots). Must be cheap when it has nothing to do.
 using StepObserver = std::function<void(const dem::Simulation&, double time_s, double travel_m, bool last)>;
 
+struct StrokeCheckpointing;  // lab/checkpoint.h
+
 // Runs the stroke on `sim` (initialised), calling `sample` about `points` times evenly over the steps,
 // `progress(fraction)` about 100 times and `on_step` after every step. Returns the number of steps taken.
+// With `checkpointing`: writes checkpoints as its policy says (after a step's sample and progress, through its
+// `write`), and, given its `resume`, continues a stroke from the step after the checkpoint's (the caller has
+// restored the Simulation and its own records).
 std::int64_t run_stroke(dem::Simulation& sim, const LoadProfile& profile, const StrokeDriver& driver, int points,
                         const std::function<void(const StrokeSample&)>& sample,
-                        const std::function<void(double, std::int64_t)>& progress, const StepObserver& on_step = {});
+                        const std::function<void(double, std::int64_t)>& progress, const StepObserver& on_step = {},
+                        const StrokeCheckpointing* checkpointing = nullptr);
 
 // How close the intact bonds are to their EDEM breakage criteria (dem/bond_law.h): the largest sigma / sigma_max
 // and tau / tau_max over the bonds, the bond that holds each, and the dominant term there. Evidence for runs in

@@ -22,8 +22,10 @@ struct ShearRig {
   double x_mid = 0.0;
 };
 
-ShearRig make_shear_rig(dem::Simulation& sim, const ShearRigSpec& spec, const LoadProfile& profile) {
-  const auto& x = sim.state().position;
+// Placed against the particles of `start`, the state the stroke starts from, the blade moving from its time.
+ShearRig make_shear_rig(dem::Simulation& sim, const ShearRigSpec& spec, const LoadProfile& profile,
+                        const dem::State& start) {
+  const auto& x = start.position;
   const auto& r = sim.model().radius;
   double lo = std::numeric_limits<double>::max(), hi = -lo, bottom = lo, top = -lo;
   for (std::size_t i = 0; i < x.size(); ++i) {
@@ -51,7 +53,7 @@ ShearRig make_shear_rig(dem::Simulation& sim, const ShearRigSpec& spec, const Lo
   blade.bvh = bvh_of(geometry::make_shear_blade(spec.blade));
   blade.material = spec.material;
   blade.motion = descending_motion(geometry::RigidTransform::from_translation({rig.x_mid, 0.0, top}), profile,
-                                   sim.state().time);
+                                   start.time);
   blade.max_speed = profile.speed;
   rig.blade = sim.add_mesh_body(blade);
   return rig;
@@ -93,7 +95,80 @@ double crush_zone_width(const std::vector<dem::BreakEvent>& breaks) {
   return at(0.95) - at(0.05);
 }
 
-ShearResult run_shear(const ShearSpec& spec, const ShearObserver& observer) {
+nlohmann::json ShearSpec::settings_json() const {
+  const geometry::ShearBladeParams& b = rig.blade;
+  return {{"stalk", stalk_settings_json(stalk)},
+          {"rig", {{"blade", {{"width", b.width}, {"height", b.height}, {"thickness", b.thickness},
+                              {"wedge_angle", b.wedge_angle}, {"edge_radius", b.edge_radius},
+                              {"edge_segments", b.edge_segments}, {"width_segments", b.width_segments}}},
+                   {"slot", rig.slot}, {"support_length", rig.support_length}, {"support_width", rig.support_width},
+                   {"support_thickness", rig.support_thickness}}},
+          {"stroke", stroke},
+          {"blade_speed", blade_speed},
+          {"local_damping", local_damping},
+          {"ramp", ramp},
+          {"bond_torque_feedback", bond_torque_feedback},
+          {"elastic_contacts", elastic_contacts},
+          {"peak_filter_window", peak_filter_window},
+          {"raw_peak", raw_peak},
+          {"dt", dt},
+          {"curve_points", curve_points},
+          {"severance", {{"min_piece_fraction", severance.min_piece_fraction}, {"min_gap", severance.min_gap}}},
+          {"stop_after_severance", stop_after_severance}};
+}
+
+namespace {
+
+constexpr const char* kShearProtocol = "shear";
+
+// The protocol's result so far, for a checkpoint: the curve, the raw peak and the severance found so far.
+std::string encode_shear_recorder(const ShearResult& r) {
+  dem::ByteWriter w;
+  w.value<std::uint64_t>(r.curve.size());
+  for (const ShearPoint& p : r.curve) {
+    w.value(p.travel);
+    w.value(p.force);
+    w.value(p.kinetic);
+    w.value(p.work);
+    w.value<std::int32_t>(p.broken);
+    w.value<std::int32_t>(p.pieces);
+    w.value(p.force_mean);
+  }
+  w.value(r.f_max_raw);
+  w.value(r.travel_at_f_max_raw);
+  write_utilisation(w, r.utilisation_at_f_max);
+  w.value<std::uint8_t>(r.severed ? 1 : 0);
+  w.value(r.travel_at_severance);
+  w.value(r.time_at_severance);
+  return w.bytes();
+}
+
+void decode_shear_recorder(const std::string& bytes, const std::string& source, ShearResult& r) {
+  dem::ByteReader rd(bytes, source + " (shear recorder)");
+  const auto n = rd.value<std::uint64_t>("the curve size");
+  if (n > rd.remaining()) rd.fail("damaged: a curve of " + std::to_string(n) + " points");
+  r.curve.resize(static_cast<std::size_t>(n));
+  for (ShearPoint& p : r.curve) {
+    p.travel = rd.value<double>("a curve point");
+    p.force = rd.value<double>("a curve point");
+    p.kinetic = rd.value<double>("a curve point");
+    p.work = rd.value<double>("a curve point");
+    p.broken = rd.value<std::int32_t>("a curve point");
+    p.pieces = rd.value<std::int32_t>("a curve point");
+    p.force_mean = rd.value<double>("a curve point");
+  }
+  r.f_max_raw = rd.value<double>("the raw peak");
+  r.travel_at_f_max_raw = rd.value<double>("the raw peak");
+  r.utilisation_at_f_max = read_utilisation(rd);
+  r.severed = rd.value<std::uint8_t>("the severance") != 0;
+  r.travel_at_severance = rd.value<double>("the severance");
+  r.time_at_severance = rd.value<double>("the severance");
+  if (rd.remaining() != 0) rd.fail("damaged: bytes after the recorder");
+}
+
+}  // namespace
+
+ShearResult run_shear(const ShearSpec& spec, const ShearObserver& observer, const RunCheckpoints& checkpoints) {
   spec.validate();
   const auto t0 = std::chrono::steady_clock::now();
   const dem::StalkModel stalk = dem::build_stalk(spec.elastic_contacts ? with_elastic_contacts(spec.stalk) : spec.stalk);
@@ -102,15 +177,33 @@ ShearResult run_shear(const ShearSpec& spec, const ShearObserver& observer) {
   set.gravity = {0.0, 0.0, -9.81};
   set.local_damping = spec.local_damping;
   set.bond_torque_feedback = spec.bond_torque_feedback;
-  dem::Simulation sim(stalk.model, set);
+  const bool resuming = !checkpoints.resume.empty();
+  const std::string source = (checkpoints.resume / kCheckpointFile).string();
+  Checkpoint from;
+  if (resuming) {
+    from = read_checkpoint(checkpoints.resume);
+    check_checkpoint_matches(from.record, kShearProtocol, spec.settings_json(), model_fingerprint(*stalk.model), source);
+    set.dt = from.record.dt;  // the run's step as it was chosen, not chosen anew
+  }
+  const dem::State start = dem::State::initial(*stalk.model);  // the stroke's start: the rig is placed against it
+  dem::Simulation sim(stalk.model, set, resuming ? std::move(from.state) : dem::State(start));
   ShearRigSpec rig_spec = spec.rig;
   rig_spec.material = stalk.tool_material;
   const LoadProfile profile = spec.profile();
-  const ShearRig rig = make_shear_rig(sim, rig_spec, profile);
+  const ShearRig rig = make_shear_rig(sim, rig_spec, profile, start);
+  if (resuming) restore_outputs(sim, from.record, source);
   sim.initialize();
 
   ShearResult res;
   record_run_start(res, sim, stalk.stats, omp_get_max_threads());
+  if (resuming) {
+    decode_shear_recorder(from.record.recorder, source, res);
+    res.resumed_from_step = from.record.stroke.step;
+  }
+  const double earlier_wall_s = resuming ? from.record.wall_s : 0.0;  // spent before the checkpoint
+  auto wall_s = [&] {
+    return earlier_wall_s + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
   StrokeDriver driver;
   driver.force = [&] { return sim.mesh_force(rig.blade).z; };
   driver.work = [&] { return sim.mesh_work(rig.blade); };
@@ -147,18 +240,31 @@ ShearResult run_shear(const ShearSpec& spec, const ShearObserver& observer) {
     if (!observer.progress) return;
     res.steps = steps;
     res.broken_bonds = static_cast<int>(sim.breaks().size());
-    res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    res.wall_s = wall_s();
     observer.progress(fraction, res);
   };
-  res.steps = run_stroke(sim, profile, driver, spec.curve_points, sample, report, observer.step);
+  StrokeCheckpointing ckpt;
+  ckpt.policy = checkpoints.policy;
+  ckpt.resume = resuming ? &from.record.stroke : nullptr;
+  ckpt.write = [&](const StrokeProgress& at) {
+    CheckpointRecord c = capture_outputs(sim);
+    c.protocol = kShearProtocol;
+    c.settings = spec.settings_json();
+    c.model_fingerprint = model_fingerprint(*stalk.model);
+    c.stroke = at;
+    c.wall_s = wall_s();
+    c.recorder = encode_shear_recorder(res);
+    write_checkpoint(checkpoints.policy.dir, c, sim.state());
+  };
+  res.steps = run_stroke(sim, profile, driver, spec.curve_points, sample, report, observer.step, &ckpt);
   res.energy = sim.mesh_work(rig.blade);
   res.travel_end = res.curve.empty() ? 0.0 : res.curve.back().travel;
   res.filtered = filtered_peak_of(res.curve, [](const ShearPoint& p) { return p.travel; }, spec.peak_filter_window);
   res.f_max = spec.raw_peak ? res.f_max_raw : res.filtered.force;
   res.travel_at_f_max = spec.raw_peak ? res.travel_at_f_max_raw : res.filtered.travel;
-  record_run_end(res, sim, spec.stroke, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
-                 [](const ShearPoint& p) { return p.travel; });
+  record_run_end(res, sim, spec.stroke, wall_s(), [](const ShearPoint& p) { return p.travel; });
   res.crush_zone_width = crush_zone_width(res.breaks);
+  res.state_hash = sim.state_hash();
   return res;
 }
 
@@ -205,6 +311,8 @@ nlohmann::json ShearResult::summary(const ShearSpec& spec) const {
   j["bond_torque_feedback"] = spec.bond_torque_feedback;
   j["stroke_m"] = spec.stroke;
   j["travel_end_m"] = travel_end;
+  j["state_hash"] = hash_text(state_hash);
+  j["resumed_from_step"] = resumed_from_step >= 0 ? nlohmann::json(resumed_from_step) : nlohmann::json();
   j["stop_after_severance_m"] = spec.stop_after_severance >= 0.0 ? nlohmann::json(spec.stop_after_severance)
                                                                   : nlohmann::json(nullptr);
   j["blade"] = {{"width_m", spec.rig.blade.width},

@@ -14,6 +14,7 @@
 
 #include "dem/simulation.h"
 #include "dem/stalk_builder.h"
+#include "lab/checkpoint.h"
 #include "lab/stalk_params.h"
 #include "geometry/mesh_generators.h"
 #include "lab/loading.h"
@@ -65,6 +66,8 @@ struct ShearSpec {
   double effective_ramp() const { return ramp < 0.2 * stroke ? ramp : 0.2 * stroke; }
   LoadProfile profile() const { return {blade_speed, effective_ramp(), stroke}; }
   void validate() const;           // throws std::invalid_argument naming the key
+  // Every setting by name, the stalk's included (a checkpoint's settings, lab/checkpoint.h).
+  nlohmann::json settings_json() const;
 };
 
 struct ShearPoint {
@@ -101,6 +104,8 @@ struct ShearResult {
   dem::StalkStats stalk;
   std::vector<dem::BreakEvent> breaks;
   BondUtilisation utilisation_at_f_max;  // how near the bonds were to breaking at the peak
+  std::uint64_t state_hash = 0;    // Simulation::state_hash at the run's end
+  std::int64_t resumed_from_step = -1;  // the stroke step of the checkpoint the run continued from; -1: none
   nlohmann::json summary(const ShearSpec& spec) const;
 };
 
@@ -114,6 +119,9 @@ struct ShearObserver {
   StepObserver step;                                                  // after every step
 };
 
-ShearResult run_shear(const ShearSpec& spec, const ShearObserver& observer = {});
+// With `checkpoints` (lab/checkpoint.h): writes checkpoints as its policy says, or continues the run of a
+// checkpoint (refused, CheckpointError, when its settings or stalk differ from `spec`); a continued run's result
+// equals the uninterrupted run's but for wall_s and resumed_from_step. The observer sees only the steps it runs.
+ShearResult run_shear(const ShearSpec& spec, const ShearObserver& observer = {}, const RunCheckpoints& checkpoints = {});
 
 }  // namespace stalklab::lab

@@ -11,8 +11,8 @@ namespace stalklab::lab {
 namespace {
 
 // z of a cylinder axis (along y, at x = xc, radius rw) that just touches the particles: below or above them.
-double touching_axis_z(const dem::Simulation& sim, double xc, double rw, bool below) {
-  const auto& x = sim.state().position;
+double touching_axis_z(const dem::Simulation& sim, const dem::State& start, double xc, double rw, bool below) {
+  const auto& x = start.position;
   const auto& r = sim.model().radius;
   double best = below ? std::numeric_limits<double>::max() : -std::numeric_limits<double>::max();
   bool any = false;
@@ -33,9 +33,14 @@ const char* to_string(RigGeometry g) { return g == RigGeometry::kMesh ? "mesh" :
 
 ThreePointRig make_three_point_rig(dem::Simulation& sim, const ThreePointRigSpec& spec, const LoadProfile& profile,
                                    RigGeometry geometry) {
+  return make_three_point_rig(sim, spec, profile, geometry, sim.state());
+}
+
+ThreePointRig make_three_point_rig(dem::Simulation& sim, const ThreePointRigSpec& spec, const LoadProfile& profile,
+                                   RigGeometry geometry, const dem::State& start) {
   if (!(spec.span > 0.0) || !(spec.support_radius > 0.0) || !(spec.probe_radius > 0.0) || !(spec.width > 0.0))
     throw std::invalid_argument("three-point rig: span, radii and width must be > 0 m");
-  const auto& x = sim.state().position;
+  const auto& x = start.position;
   double lo = std::numeric_limits<double>::max(), hi = -lo;
   for (const auto& p : x) { lo = std::min(lo, p.x); hi = std::max(hi, p.x); }
   ThreePointRig rig;
@@ -43,9 +48,9 @@ ThreePointRig make_three_point_rig(dem::Simulation& sim, const ThreePointRigSpec
   rig.x_mid = 0.5 * (lo + hi);
   if (spec.span >= hi - lo) throw std::invalid_argument("three-point rig: span must be shorter than the stalk");
   const double xa = rig.x_mid - 0.5 * spec.span, xb = rig.x_mid + 0.5 * spec.span;
-  const double za = touching_axis_z(sim, xa, spec.support_radius, true);
-  const double zb = touching_axis_z(sim, xb, spec.support_radius, true);
-  const double zp = touching_axis_z(sim, rig.x_mid, spec.probe_radius, false);
+  const double za = touching_axis_z(sim, start, xa, spec.support_radius, true);
+  const double zb = touching_axis_z(sim, start, xb, spec.support_radius, true);
+  const double zp = touching_axis_z(sim, start, rig.x_mid, spec.probe_radius, false);
 
   if (geometry == RigGeometry::kWalls) {
     auto cylinder = [&](const char* name, double xc, double z, double radius) {
@@ -102,7 +107,7 @@ ThreePointRig make_three_point_rig(dem::Simulation& sim, const ThreePointRigSpec
       std::make_shared<const geometry::TriangleMesh>(geometry::make_bending_indenter(ip)));
   probe.material = spec.material;
   probe.motion = descending_motion(geometry::RigidTransform::from_translation({rig.x_mid, 0.0, zp - spec.probe_radius}),
-                                   profile, sim.state().time);
+                                   profile, start.time);
   probe.max_speed = profile.speed;
   rig.probe = sim.add_mesh_body(probe);
   const int k = rig.probe;

@@ -35,5 +35,9 @@ inline constexpr int kRigMeshSegments = 512;
 // Walls: the probe's speed follows `profile` (set at each step's mid-point). Mesh: the probe's pose follows it.
 ThreePointRig make_three_point_rig(dem::Simulation& sim, const ThreePointRigSpec& spec, const LoadProfile& profile,
                                    RigGeometry geometry = RigGeometry::kMesh);
+// The same, placed against the particles of `start`, the state the stroke starts from, and moving from its time:
+// a run restarted from a checkpoint (sim.state()) rebuilds the rig of the stroke's start (lab/checkpoint.h).
+ThreePointRig make_three_point_rig(dem::Simulation& sim, const ThreePointRigSpec& spec, const LoadProfile& profile,
+                                   RigGeometry geometry, const dem::State& start);
 
 }  // namespace stalklab::lab

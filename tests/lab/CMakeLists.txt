@@ -2,6 +2,7 @@
 stalklab_add_test(test_lab_stats SOURCES test_rsm.cpp test_doe.cpp LIBS stalklab::lab)
 stalklab_add_test(test_lab_bend SOURCES test_bend.cpp LIBS stalklab::lab)
 stalklab_add_test(test_lab_shear SOURCES test_shear.cpp LIBS stalklab::lab)
+stalklab_add_test(test_lab_checkpoint SOURCES test_checkpoint.cpp LIBS stalklab::lab)
 stalklab_add_test(test_lab_crosscheck SOURCES test_crosscheck.cpp LIBS stalklab::lab)
 stalklab_add_test(test_lab_calibration SOURCES test_calibration.cpp LIBS stalklab::lab)
 stalklab_add_test(test_lab_calibration_workflow SOURCES test_calibration_workflow.cpp LIBS stalklab::lab)
