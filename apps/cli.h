@@ -34,6 +34,7 @@ void add_stalk_options(CLI::App* cmd, StalkCli& c);
 void add_frame_options(CLI::App* cmd, FrameOptions& f);
 
 struct BendCli {
+  CLI::App* cmd = nullptr;               // the subcommand the options were declared on (what was given)
   BendOptions options;
   FieldOptions<lab::BendSpec> fields;    // span, stroke, speed, peak filter (typed in mm, mm/s)
   StalkCli stalk;
@@ -41,16 +42,23 @@ struct BendCli {
   bool full_stroke = false;
 };
 void add_bend_options(CLI::App* cmd, BendCli& c);
+// With --resume RUN_DIR: the options of RUN_DIR/options.json (only --threads and --checkpoint-every-s may be
+// given beside it), OUT set to RUN_DIR.
 BendOptions to_bend_options(const BendCli& c);
 
 struct ShearCli {
+  CLI::App* cmd = nullptr;
   ShearOptions options;
   FieldOptions<lab::ShearSpec> fields;   // stroke, speed, blade, slot, peak filter (mm, mm/s, degrees)
   StalkCli stalk;
   std::string feedback = "on";
 };
 void add_shear_options(CLI::App* cmd, ShearCli& c);
-ShearOptions to_shear_options(const ShearCli& c);
+ShearOptions to_shear_options(const ShearCli& c);  // --resume as for bend
+
+// The options given on `cmd`'s command line as `--name=value` arguments (one per value; flags too), those named
+// in `skip` left out: what OUT/options.json keeps of a run.
+std::vector<std::string> given_arguments(const CLI::App* cmd, const std::vector<std::string>& skip = {});
 
 struct PickCli {
   PickOptions options;

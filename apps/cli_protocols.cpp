@@ -1,8 +1,12 @@
 // The options of the run commands: bend, shear, pick, compare, sweep (apps/cli.h).
+#include <algorithm>
 #include <cstdint>
+#include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "apps/cli.h"
+#include "apps/output.h"
 #include "lab/stalk_params.h"
 
 namespace stalklab::app {
@@ -28,12 +32,94 @@ void add_loading_options(CLI::App* cmd, Spec& spec, FieldOptions<Spec>& fields) 
       ->capture_default_str()->check(CLI::Range(0.0, 1e-3));
 }
 
+// --checkpoint-every-s and --resume of bend and shear (lab/checkpoint.h).
+void add_checkpoint_options(CLI::App* cmd, CheckpointOptions& c) {
+  cmd->add_option("--checkpoint-every-s", c.every_s,
+                  "write a checkpoint to OUT/checkpoint this often [s of wall time] (0: none); a killed run continues "
+                  "with --resume OUT")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--resume", c.resume,
+                  "continue the run in this folder from its checkpoint, with the options it was started with "
+                  "(RUN_DIR/options.json); only --threads and --checkpoint-every-s may be given beside it")
+      ->check(CLI::ExistingDirectory);
+}
+
+// What may accompany --resume: what changes no result.
+const std::vector<std::string> kResumeOptions = {"--resume", "--threads", "--checkpoint-every-s"};
+
+bool was_given(const CLI::App* cmd, const std::string& name) {
+  for (const CLI::Option* o : cmd->get_options())
+    for (const std::string& n : o->get_lnames())
+      if ("--" + n == name) return o->count() > 0;
+  return false;
+}
+
+// The options of a run continued with --resume RUN_DIR: RUN_DIR/options.json parsed as `command`'s command line
+// would be, OUT set to RUN_DIR, --threads and --checkpoint-every-s taken from this command line where given.
+template <class Cli, class Options>
+Options resumed_options(const Cli& c, const std::string& command, void (*add)(CLI::App*, Cli&),
+                        Options (*to)(const Cli&)) {
+  const std::vector<std::string> others = given_arguments(c.cmd, kResumeOptions);
+  if (!others.empty())
+    throw std::invalid_argument("--resume continues a run with the options it was started with (" +
+                                c.options.checkpoint.resume + "/options.json); " +
+                                others.front().substr(0, others.front().find('=')) +
+                                " cannot be given beside it (only --threads and --checkpoint-every-s can)");
+  const std::string dir = c.options.checkpoint.resume;
+  std::vector<std::string> args = read_run_options(dir, command);
+  Cli saved;
+  CLI::App app{"stalklab " + command};
+  add(&app, saved);
+  std::vector<const char*> argv = {command.c_str()};
+  for (const std::string& a : args) argv.push_back(a.c_str());
+  try {
+    app.parse(static_cast<int>(argv.size()), argv.data());
+  } catch (const CLI::ParseError& e) {
+    throw std::invalid_argument(dir + "/options.json: its options do not parse: " + e.what());
+  }
+  if (!saved.options.checkpoint.resume.empty())
+    throw std::invalid_argument(dir + "/options.json: holds --resume itself");
+  Options o = to(saved);
+  o.out = dir;
+  o.checkpoint.resume = dir;
+  o.checkpoint.args = std::move(args);
+  if (was_given(c.cmd, "--threads")) o.threads = c.options.threads;
+  if (was_given(c.cmd, "--checkpoint-every-s")) o.checkpoint.every_s = c.options.checkpoint.every_s;
+  return o;
+}
+
+// Checkpoints cover the run itself: its reruns (--check-rate, --check-mass-scaling) and its frames are not
+// restored by a resume, so they are refused with it rather than silently redone or lost.
+template <class Options>
+void refuse_checkpoint_extras(const Options& o) {
+  if (o.checkpoint.every_s <= 0.0 && o.checkpoint.resume.empty()) return;
+  auto refuse = [](const char* what, const char* instead) {
+    throw std::invalid_argument(std::string("--checkpoint-every-s and --resume cover the run itself, not ") + what +
+                                " (" + instead + ")");
+  };
+  if (o.check_rate) refuse("--check-rate", "run the half-speed check as a run of its own, with --speed-mm-per-s");
+  if (o.check_mass_scaling)
+    refuse("--check-mass-scaling", "run the check as a run of its own, with half the --fine-mass-scaling");
+  if (o.frames.enabled()) refuse("--frames / --frame-every-mm", "frames are written by uninterrupted runs only");
+}
+
 void add_feedback_option(CLI::App* cmd, std::string& feedback) {
   cmd->add_option("--torque-feedback", feedback, "apply bond moments to the particles: on | off (EDEM internal)")
       ->capture_default_str()->check(CLI::IsMember({"on", "off"}));
 }
 
 }  // namespace
+
+std::vector<std::string> given_arguments(const CLI::App* cmd, const std::vector<std::string>& skip) {
+  std::vector<std::string> args;
+  if (!cmd) return args;
+  for (const CLI::Option* o : cmd->get_options()) {
+    if (o->count() == 0 || o->get_lnames().empty()) continue;
+    const std::string name = "--" + o->get_lnames().front();
+    if (std::find(skip.begin(), skip.end(), name) != skip.end()) continue;
+    for (const std::string& value : o->results()) args.push_back(name + "=" + value);
+  }
+  return args;
+}
 
 void add_stalk_options(CLI::App* cmd, StalkCli& c) {
   const dem::StalkSpec s = lab::default_stalk(true);
@@ -133,10 +219,19 @@ void add_bend_options(CLI::App* cmd, BendCli& c) {
       ->capture_default_str()->check(CLI::IsMember({"mesh", "walls"}));
   add_stalk_options(cmd, c.stalk);
   add_frame_options(cmd, o.frames);
+  add_checkpoint_options(cmd, o.checkpoint);
+  c.cmd = cmd;
 }
 
 BendOptions to_bend_options(const BendCli& c) {
+  if (!c.options.checkpoint.resume.empty()) {
+    BendOptions o = resumed_options(c, "bend", add_bend_options, to_bend_options);
+    refuse_checkpoint_extras(o);
+    return o;
+  }
   BendOptions o = c.options;
+  o.checkpoint.args = given_arguments(c.cmd);
+  refuse_checkpoint_extras(o);
   c.fields.apply_all(o.spec);
   if (c.full_stroke) o.spec.stop_after_failure = -1.0;
   o.spec.bond_torque_feedback = c.feedback == "on";
@@ -171,10 +266,19 @@ void add_shear_options(CLI::App* cmd, ShearCli& c) {
   cmd->add_option("--threads", o.threads, "OpenMP threads (default: all cores)");
   add_stalk_options(cmd, c.stalk);
   add_frame_options(cmd, o.frames);
+  add_checkpoint_options(cmd, o.checkpoint);
+  c.cmd = cmd;
 }
 
 ShearOptions to_shear_options(const ShearCli& c) {
+  if (!c.options.checkpoint.resume.empty()) {
+    ShearOptions o = resumed_options(c, "shear", add_shear_options, to_shear_options);
+    refuse_checkpoint_extras(o);
+    return o;
+  }
   ShearOptions o = c.options;
+  o.checkpoint.args = given_arguments(c.cmd);
+  refuse_checkpoint_extras(o);
   c.fields.apply_all(o.spec);
   o.spec.bond_torque_feedback = c.feedback == "on";
   o.spec.stalk = c.stalk.resolve(o.spec.bond_torque_feedback, o.stalk_source);

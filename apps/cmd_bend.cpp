@@ -29,13 +29,14 @@ std::string curve_csv(const lab::BendResult& r) {
   return os.str();
 }
 
-lab::BendResult run_one(const lab::BendSpec& spec, const char* label, const lab::StepObserver& on_step = {}) {
+lab::BendResult run_one(const lab::BendSpec& spec, const char* label, const lab::StepObserver& on_step = {},
+                        const lab::RunCheckpoints& checkpoints = {}) {
   std::printf("%s (%s rig): probe %.3f m/s (ramped over the first %.2f mm), stroke %.1f mm, mass scaling x%g, "
               "local damping %.2f, bond torque feedback %s\n",
               label, lab::to_string(spec.geometry), spec.probe_speed, spec.effective_ramp() * 1e3, spec.stroke * 1e3, spec.stalk.density_scale,
               spec.local_damping, spec.bond_torque_feedback ? "on" : "off");
   std::fflush(stdout);
-  return lab::run_bend(spec, [&](double f, const lab::BendResult& r) { print_progress(f, r); }, on_step);
+  return lab::run_bend(spec, [&](double f, const lab::BendResult& r) { print_progress(f, r); }, on_step, checkpoints);
 }
 
 }  // namespace
@@ -45,11 +46,15 @@ int run_bend_command(const BendOptions& opt) {
   const fs::path out = opt.out;
   if (refuse_mass_scaling_check(opt.check_mass_scaling, opt.spec.stalk)) return 2;
   ensure_directory(out);
+  if (prepare_checkpointed_run(out, "bend", opt.checkpoint)) return 0;
   const lab::BendSpec& spec = opt.spec;
   print_stalk(spec.stalk, opt.stalk_source);
   RunFrames frames(opt.out, opt.frames, spec.stroke, "three-point bending");
-  const lab::BendResult r = run_one(spec, "three-point bending", frames.observer());
+  const lab::BendResult r =
+      run_one(spec, "three-point bending", frames.observer(), run_checkpoints(out, opt.checkpoint));
   frames.finish();
+  if (r.resumed_from_step >= 0)
+    std::printf("continued from the checkpoint at stroke step %lld\n", static_cast<long long>(r.resumed_from_step));
   print_run_stats(r.dt, r.time_step, static_cast<long long>(r.steps), r.threads, r.wall_s, r.kinetic_to_work_max);
   std::printf("F_max   = %.3f N at %.2f mm deflection, %s peak   (paper: mean 3.89 N over 20 stalks)\n", r.f_max,
               r.deflection_at_f_max * 1e3, spec.raw_peak ? "raw" : "filtered");
@@ -95,6 +100,7 @@ int run_bend_command(const BendOptions& opt) {
   std::snprintf(title, sizeof title, "three-point bending: F_max %.2f N, sigma_c %.2f MPa (paper 6.75 MPa)", r.f_max,
                 r.sigma_c * 1e-6);
   write_run_outputs(out, curve_csv(r), r.breaks, summary, title, "probe travel [mm]");
+  remove_checkpoints(out);
   return 0;
 }
 

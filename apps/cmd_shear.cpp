@@ -25,7 +25,8 @@ std::string curve_csv(const lab::ShearResult& r) {
   return os.str();
 }
 
-lab::ShearResult run_one(const lab::ShearSpec& spec, const char* label, const lab::StepObserver& on_step = {}) {
+lab::ShearResult run_one(const lab::ShearSpec& spec, const char* label, const lab::StepObserver& on_step = {},
+                         const lab::RunCheckpoints& checkpoints = {}) {
   std::printf("%s: blade %.3f m/s (ramped over the first %.2f mm), stroke %.1f mm, wedge %.0f deg, thickness "
               "%.2f mm, mass scaling x%g, local damping %.2f, bond torque feedback %s\n",
               label, spec.blade_speed, spec.effective_ramp() * 1e3, spec.stroke * 1e3,
@@ -40,7 +41,7 @@ lab::ShearResult run_one(const lab::ShearSpec& spec, const char* label, const la
     print_stroke_progress(f, travel, force, r.broken_bonds, r.wall_s, cut);
   };
   obs.step = on_step;
-  return lab::run_shear(spec, obs);
+  return lab::run_shear(spec, obs, checkpoints);
 }
 
 }  // namespace
@@ -50,11 +51,14 @@ int run_shear_command(const ShearOptions& opt) {
   const fs::path out = opt.out;
   if (refuse_mass_scaling_check(opt.check_mass_scaling, opt.spec.stalk)) return 2;
   ensure_directory(out);
+  if (prepare_checkpointed_run(out, "shear", opt.checkpoint)) return 0;
   const lab::ShearSpec& spec = opt.spec;
   print_stalk(spec.stalk, opt.stalk_source);
   RunFrames frames(opt.out, opt.frames, spec.stroke, "shear test");
-  const lab::ShearResult r = run_one(spec, "shear test", frames.observer());
+  const lab::ShearResult r = run_one(spec, "shear test", frames.observer(), run_checkpoints(out, opt.checkpoint));
   frames.finish();
+  if (r.resumed_from_step >= 0)
+    std::printf("continued from the checkpoint at stroke step %lld\n", static_cast<long long>(r.resumed_from_step));
   print_run_stats(r.dt, r.time_step, static_cast<long long>(r.steps), r.threads, r.wall_s, r.kinetic_to_work_max);
   std::printf("F_max  = %.3f N at %.2f mm of blade travel, %s peak   (paper: %.2f N measured)\n", r.f_max,
               r.travel_at_f_max * 1e3, spec.raw_peak ? "raw" : "filtered", lab::kPaperShearForce);
@@ -94,6 +98,7 @@ int run_shear_command(const ShearOptions& opt) {
   std::snprintf(title, sizeof title, "shear: F_max %.2f N (paper 8.62 N), %s", r.f_max,
                 r.severed ? "severed" : "not severed");
   write_run_outputs(out, curve_csv(r), r.breaks, summary, title, "blade travel [mm]");
+  remove_checkpoints(out);
   return 0;
 }
 

@@ -14,6 +14,14 @@
 
 namespace stalklab::app {
 
+// Checkpoint and restart of a protocol run (lab/checkpoint.h): OUT/options.json holds the options the run was
+// started with, OUT/checkpoint/checkpoint.bin its latest checkpoint (removed once the run's outputs are written).
+struct CheckpointOptions {
+  double every_s = 0.0;                   // > 0: a checkpoint this often [s of wall time]
+  std::string resume;                     // a run folder to continue from its checkpoint (OUT is that folder)
+  std::vector<std::string> args;          // the run's options as given (`--name=value`), for OUT/options.json
+};
+
 struct BendOptions {
   lab::BendSpec spec;
   std::string out = "out/bend";
@@ -22,6 +30,7 @@ struct BendOptions {
   bool check_mass_scaling = false;        // rerun with half the fine zone's mass scaling
   int threads = 0;
   FrameOptions frames;
+  CheckpointOptions checkpoint;
 };
 int run_bend_command(const BendOptions& opt);
 
@@ -33,6 +42,7 @@ struct ShearOptions {
   bool check_mass_scaling = false;
   int threads = 0;
   FrameOptions frames;
+  CheckpointOptions checkpoint;
 };
 int run_shear_command(const ShearOptions& opt);
 

@@ -9,6 +9,8 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "common/atomic_file.h"
+
 namespace stalklab::app {
 namespace fs = std::filesystem;
 
@@ -19,22 +21,7 @@ void ensure_directory(const fs::path& dir) {
     throw std::runtime_error("cannot create output directory '" + dir.string() + "': " + ec.message());
 }
 
-void write_file_atomic(const fs::path& path, const std::string& content) {
-  const fs::path tmp = path.string() + ".tmp." + std::to_string(::getpid());
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) throw std::runtime_error("cannot write '" + tmp.string() + "'");
-    f << content;
-    f.flush();
-    if (!f) throw std::runtime_error("write failed for '" + tmp.string() + "' (disk full?)");
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp);
-    throw std::runtime_error("cannot move '" + tmp.string() + "' to '" + path.string() + "': " + ec.message());
-  }
-}
+void write_file_atomic(const fs::path& path, const std::string& content) { files::write_file_atomic(path, content); }
 
 bool run_gnuplot(const std::string& script, const fs::path& png, std::string& why) {
   if (std::system("command -v gnuplot > /dev/null 2>&1") != 0) {
@@ -95,6 +82,39 @@ void refuse_invalid_run(const nlohmann::json& summary) {
   if (status == "ok") return;
   throw std::runtime_error("the run is not valid (status \"" + status + "\"): " +
                            summary.value("message", std::string("no message")));
+}
+
+void write_run_options(const fs::path& out, const std::string& command, const std::vector<std::string>& args) {
+  nlohmann::json j;
+  j["command"] = command;
+  j["args"] = args;
+  j["version"] = STALKLAB_VERSION;
+  write_file_atomic(out / "options.json", j.dump(2) + "\n");
+}
+
+std::vector<std::string> read_run_options(const fs::path& out, const std::string& command) {
+  const fs::path file = out / "options.json";
+  if (!fs::exists(file))
+    throw std::runtime_error(file.string() + " does not exist: --resume takes the folder of a run started by `stalklab " +
+                             command + " --out DIR --checkpoint-every-s S`");
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(files::read_file_bytes(file));
+  } catch (const nlohmann::json::exception& e) {
+    throw std::runtime_error(file.string() + ": not valid JSON (" + e.what() + ")");
+  }
+  if (!j.is_object() || !j.contains("command") || !j["command"].is_string() || !j.contains("args") ||
+      !j["args"].is_array())
+    throw std::runtime_error(file.string() + ": expected an object with \"command\" (a string) and \"args\" (a list)");
+  if (j["command"] != command)
+    throw std::runtime_error(file.string() + ": the folder holds a `stalklab " + j["command"].get<std::string>() +
+                             "` run; resume it with `stalklab " + j["command"].get<std::string>() + " --resume`");
+  std::vector<std::string> args;
+  for (const auto& a : j["args"]) {
+    if (!a.is_string()) throw std::runtime_error(file.string() + ": \"args\" must hold strings only");
+    args.push_back(a.get<std::string>());
+  }
+  return args;
 }
 
 bool is_terminal(std::FILE* stream) { return stream && ::isatty(::fileno(stream)) == 1; }

@@ -1,5 +1,6 @@
-// File output of the command-line tool: atomic writes (temporary file + rename, so an interrupted run never
-// leaves a half-written file), CSV helpers, and optional gnuplot figures.
+// File output of the command-line tool: atomic, durable writes (temporary file, fsync, rename: an interrupted run
+// never leaves a half-written file, and a run that says it is done has its outputs on the disk;
+// common/atomic_file.h), CSV helpers, and optional gnuplot figures.
 #pragma once
 
 #include <cstdio>
@@ -38,5 +39,12 @@ bool is_terminal(std::FILE* stream);
 // 10 significant digits: numbers that go onto child command lines and into result tables, and that keys of
 // cached runs are made from (the same value always gives the same text).
 std::string format_number(double v);
+
+// OUT/options.json: the subcommand and the options a run was started with, so that `--resume OUT` can continue it
+// with the same ones. read_run_options refuses (std::runtime_error naming the file) a missing or unreadable file
+// and one of another subcommand.
+void write_run_options(const std::filesystem::path& out, const std::string& command,
+                       const std::vector<std::string>& args);
+std::vector<std::string> read_run_options(const std::filesystem::path& out, const std::string& command);
 
 }  // namespace stalklab::app

@@ -122,6 +122,33 @@ int run_reporting_instability(const std::filesystem::path& out, const std::strin
   }
 }
 
+lab::RunCheckpoints run_checkpoints(const std::filesystem::path& out, const CheckpointOptions& c) {
+  lab::RunCheckpoints r;
+  if (c.every_s > 0.0) {
+    r.policy.dir = out / "checkpoint";
+    r.policy.every_s = c.every_s;
+  }
+  if (!c.resume.empty()) r.resume = out / "checkpoint";
+  return r;
+}
+
+bool prepare_checkpointed_run(const std::filesystem::path& out, const std::string& command, const CheckpointOptions& c) {
+  if (c.resume.empty()) {
+    write_run_options(out, command, c.args);
+    return false;
+  }
+  if (std::filesystem::exists(out / "checkpoint" / lab::kCheckpointFile) || !std::filesystem::exists(out / "summary.json"))
+    return false;  // a checkpoint to continue from, or none and no result either (the lab says so)
+  std::printf("%s holds a finished run (summary.json, no checkpoint left): nothing to resume\n", out.string().c_str());
+  return true;
+}
+
+void remove_checkpoints(const std::filesystem::path& out) {
+  std::error_code ec;
+  std::filesystem::remove_all(out / "checkpoint", ec);
+  if (ec) std::fprintf(stderr, "could not remove %s: %s\n", (out / "checkpoint").string().c_str(), ec.message().c_str());
+}
+
 std::string breaks_csv(const std::vector<dem::BreakEvent>& breaks) {
   std::ostringstream os;
   os << "time_s,bond,i,j,x_m,y_m,z_m,mode,sigma_Pa,tau_Pa\n";

@@ -12,6 +12,8 @@
 
 #include "dem/simulation.h"
 #include "dem/stalk_builder.h"
+#include "apps/commands.h"
+#include "lab/checkpoint.h"
 #include "lab/loading.h"
 
 namespace stalklab::app {
@@ -55,6 +57,14 @@ void print_bonds(const lab::BondUtilisation& at_peak, int broken, const std::map
 void write_run_outputs(const std::filesystem::path& out, const std::string& curve_csv,
                        const std::vector<dem::BreakEvent>& breaks, const nlohmann::json& summary,
                        const std::string& title, const std::string& xlabel);
+// Checkpoints of a protocol command's run (apps/commands.h CheckpointOptions): where they go (OUT/checkpoint) and
+// which one a --resume continues from.
+lab::RunCheckpoints run_checkpoints(const std::filesystem::path& out, const CheckpointOptions& c);
+// Before a run: writes OUT/options.json for a fresh run. For --resume of a run whose outputs are written and
+// whose checkpoint is gone, prints that it is finished and returns true (nothing to run).
+bool prepare_checkpointed_run(const std::filesystem::path& out, const std::string& command, const CheckpointOptions& c);
+// After the run's outputs are written: its checkpoint folder goes (the outputs replace it).
+void remove_checkpoints(const std::filesystem::path& out);
 // breaks.csv: one row per broken bond with time, position, mode and stresses.
 std::string breaks_csv(const std::vector<dem::BreakEvent>& breaks);
 

@@ -11,3 +11,12 @@ target_compile_definitions(test_slurm_cluster PRIVATE STALKLAB_EXE="$<TARGET_FIL
 add_dependencies(test_slurm_cluster stalklab)
 gtest_discover_tests(test_slurm_cluster DISCOVERY_MODE PRE_TEST WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
                      PROPERTIES LABELS slurm TIMEOUT 300 RESOURCE_LOCK slurm_local)
+
+# `stalklab bend` killed with SIGKILL after its first checkpoint and continued with --resume (about 10 s).
+add_executable(test_checkpoint_cli test_checkpoint_cli.cpp)
+target_link_libraries(test_checkpoint_cli PRIVATE stalklab::options nlohmann_json::nlohmann_json GTest::gtest_main)
+target_include_directories(test_checkpoint_cli PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(test_checkpoint_cli PRIVATE STALKLAB_EXE="$<TARGET_FILE:stalklab>")
+add_dependencies(test_checkpoint_cli stalklab)
+gtest_discover_tests(test_checkpoint_cli DISCOVERY_MODE PRE_TEST WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                     PROPERTIES LABELS fast TIMEOUT 300)

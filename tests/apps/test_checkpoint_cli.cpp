@@ -1,0 +1,112 @@
+// `stalklab bend --checkpoint-every-s S` killed with SIGKILL after its first checkpoint and continued with
+// `stalklab bend --resume RUN_DIR` ends as the uninterrupted run: the same state_hash in summary.json, curve.csv
+// and breaks.csv byte for byte. The killed run ran on 2 threads, the uninterrupted one and the resumed one on 1.
+#include <gtest/gtest.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "tests/apps/test_files.h"
+
+namespace stalklab {
+namespace {
+namespace fs = std::filesystem;
+
+// A short coarse stalk that fails under the probe; the whole stroke, a few seconds on one core.
+const std::vector<std::string> kBendArgs = {
+    "--particle-radius-mm", "0.3", "--length-mm", "12", "--span-mm", "9", "--stroke-mm", "1.2",
+    "--speed-mm-per-s", "1000", "--bond-radius-mm", "0.27", "--sigma-max", "4e6", "--tau-max", "1e6",
+    "--full-stroke"};
+
+// Starts `stalklab ARGS` with its output in `log`; returns its process id.
+pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) {
+      ::dup2(fd, 1);
+      ::dup2(fd, 2);
+    }
+    std::vector<char*> argv = {const_cast<char*>(STALKLAB_EXE)};
+    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    ::execv(STALKLAB_EXE, argv.data());
+    ::_exit(127);
+  }
+  return pid;
+}
+
+// Runs `stalklab ARGS` to its end; returns its exit code (-1 for a signal).
+int run(const std::vector<std::string>& args, const fs::path& log) {
+  const pid_t pid = spawn(args, log);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::vector<std::string> with(std::vector<std::string> args, const std::vector<std::string>& more) {
+  args.insert(args.end(), more.begin(), more.end());
+  return args;
+}
+
+nlohmann::json summary_of(const fs::path& dir) { return nlohmann::json::parse(test::read_text(dir / "summary.json")); }
+
+TEST(CheckpointCli, BendKilledAfterItsFirstCheckpointAndResumedEndsAsTheUninterruptedRun) {
+  const fs::path root = test::fresh_dir("checkpoint_cli");
+  const fs::path plain = root / "plain", killed = root / "killed";
+  ASSERT_EQ(run(with({"bend", "--out", plain.string(), "--threads", "1"}, kBendArgs), root / "plain.log"), 0)
+      << test::read_text(root / "plain.log");
+
+  const pid_t pid = spawn(with({"bend", "--out", killed.string(), "--threads", "2", "--checkpoint-every-s", "0.1"},
+                               kBendArgs),
+                          root / "killed.log");
+  const fs::path checkpoint = killed / "checkpoint" / "checkpoint.bin";
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (!fs::exists(checkpoint) && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  ::kill(pid, SIGKILL);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status)) << "the run ended before it could be killed:\n" << test::read_text(root / "killed.log");
+  ASSERT_TRUE(fs::exists(checkpoint)) << test::read_text(root / "killed.log");
+  ASSERT_FALSE(fs::exists(killed / "summary.json"));
+  ASSERT_TRUE(fs::exists(killed / "options.json"));
+
+  // Another stalk on resume is refused, naming the option; the checkpoint stays.
+  EXPECT_EQ(run({"bend", "--resume", killed.string(), "--particle-radius-mm", "0.35"}, root / "refused.log"), 2);
+  const std::string refused = test::read_text(root / "refused.log");
+  EXPECT_NE(refused.find("--particle-radius-mm"), std::string::npos) << refused;
+  ASSERT_TRUE(fs::exists(checkpoint));
+
+  ASSERT_EQ(run({"bend", "--resume", killed.string(), "--threads", "1"}, root / "resumed.log"), 0)
+      << test::read_text(root / "resumed.log");
+  const nlohmann::json a = summary_of(plain), b = summary_of(killed);
+  EXPECT_EQ(b["state_hash"], a["state_hash"]);
+  EXPECT_EQ(b["F_max_N"], a["F_max_N"]);
+  EXPECT_EQ(b["steps"], a["steps"]);
+  EXPECT_TRUE(a["resumed_from_step"].is_null());
+  ASSERT_TRUE(b["resumed_from_step"].is_number_integer());
+  EXPECT_GT(b["resumed_from_step"].get<long long>(), 0);
+  EXPECT_LT(b["resumed_from_step"].get<long long>(), b["steps"].get<long long>());
+  EXPECT_EQ(test::read_text(killed / "curve.csv"), test::read_text(plain / "curve.csv"));
+  EXPECT_EQ(test::read_text(killed / "breaks.csv"), test::read_text(plain / "breaks.csv"));
+  EXPECT_FALSE(fs::exists(killed / "checkpoint")) << "a finished run's checkpoint goes";
+
+  // A finished run has nothing to resume.
+  EXPECT_EQ(run({"bend", "--resume", killed.string()}, root / "again.log"), 0);
+  EXPECT_NE(test::read_text(root / "again.log").find("nothing to resume"), std::string::npos);
+  fs::remove_all(root);
+}
+
+}  // namespace
+}  // namespace stalklab
