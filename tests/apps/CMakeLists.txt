@@ -16,7 +16,8 @@ gtest_discover_tests(test_slurm_cluster DISCOVERY_MODE PRE_TEST WORKING_DIRECTOR
 add_executable(test_checkpoint_cli test_checkpoint_cli.cpp)
 target_link_libraries(test_checkpoint_cli PRIVATE stalklab::options nlohmann_json::nlohmann_json GTest::gtest_main)
 target_include_directories(test_checkpoint_cli PRIVATE ${PROJECT_SOURCE_DIR})
-target_compile_definitions(test_checkpoint_cli PRIVATE STALKLAB_EXE="$<TARGET_FILE:stalklab>")
+target_compile_definitions(test_checkpoint_cli PRIVATE STALKLAB_EXE="$<TARGET_FILE:stalklab>"
+                           STALKLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_checkpoint_cli stalklab)
 gtest_discover_tests(test_checkpoint_cli DISCOVERY_MODE PRE_TEST WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
                      PROPERTIES LABELS fast TIMEOUT 300)

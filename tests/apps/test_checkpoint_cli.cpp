@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -105,6 +106,38 @@ TEST(CheckpointCli, BendKilledAfterItsFirstCheckpointAndResumedEndsAsTheUninterr
   // A finished run has nothing to resume.
   EXPECT_EQ(run({"bend", "--resume", killed.string()}, root / "again.log"), 0);
   EXPECT_NE(test::read_text(root / "again.log").find("nothing to resume"), std::string::npos);
+  fs::remove_all(root);
+}
+
+// The stalk parameter file edited between the kill and the resume: the run's options are the same, its stalk is
+// not, and the resume is refused naming the setting that changed.
+TEST(CheckpointCli, ResumeAfterTheStalkFileChangedIsRefusedNamingTheSetting) {
+  const fs::path root = test::fresh_dir("checkpoint_cli_stalk");
+  const fs::path stalk = root / "stalk.toml", dir = root / "run";
+  std::string text = test::read_text(fs::path(STALKLAB_SOURCE_DIR) / "calibration" / "stalk.toml");
+  const std::string key = "shear_stiffness_N_per_m3 = ";  // not among kBendArgs' overrides
+  const std::size_t at = text.find(key);
+  ASSERT_NE(at, std::string::npos);
+  std::ofstream(stalk) << text;
+  const pid_t pid = spawn(with({"bend", "--out", dir.string(), "--threads", "1", "--checkpoint-every-s", "0.05",
+                                "--stalk", stalk.string()},
+                               kBendArgs),
+                          root / "run.log");
+  const fs::path checkpoint = dir / "checkpoint" / "checkpoint.bin";
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (!fs::exists(checkpoint) && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  ::kill(pid, SIGKILL);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status)) << test::read_text(root / "run.log");
+  text.replace(at + key.size(), text.find('\n', at) - at - key.size(), "1.0e11");
+  std::ofstream(stalk) << text;
+  EXPECT_EQ(run({"bend", "--resume", dir.string()}, root / "resumed.log"), 2);
+  const std::string log = test::read_text(root / "resumed.log");
+  EXPECT_NE(log.find("stalk.bond.shear_stiffness"), std::string::npos) << log;
+  EXPECT_NE(log.find(checkpoint.string()), std::string::npos) << log;
+  EXPECT_FALSE(fs::exists(dir / "summary.json"));
   fs::remove_all(root);
 }
 
