@@ -109,6 +109,10 @@ nlohmann::json stalk_settings_json(const dem::StalkSpec& s) {
           {"fine_transition", s.fine_transition},
           {"fine_centre", s.fine_centre},
           {"fine_mass_scaling", s.fine_mass_scaling},
+          {"strength_weibull_modulus", s.strength_weibull_modulus},
+          {"strength_weibull_seed", s.strength_weibull_seed},
+          {"taper", s.taper},
+          {"ovality", s.ovality},
           {"density_scale", s.density_scale},
           {"material", material_json(s.material)},
           {"self", interaction_json(s.self)},
@@ -147,6 +151,7 @@ std::uint64_t model_fingerprint(const dem::Model& m) {
   f.add_all(m.bond_type);
   f.add_all(m.bond_rest_length);
   f.add_all(m.bond_initial_normal);
+  f.add_all(m.bond_strength_factor);
   f.add<std::uint64_t>(m.bond_types.size());
   for (const dem::BondConstants& c : m.bond_types) {
     for (const double v : {c.radius, c.area, c.polar, c.kn_area, c.kt_area, c.kn_inertia, c.kt_polar, c.sigma_max,
