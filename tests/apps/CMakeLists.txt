@@ -20,4 +20,4 @@ target_compile_definitions(test_checkpoint_cli PRIVATE STALKLAB_EXE="$<TARGET_FI
                            STALKLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_checkpoint_cli stalklab)
 gtest_discover_tests(test_checkpoint_cli DISCOVERY_MODE PRE_TEST WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-                     PROPERTIES LABELS fast TIMEOUT 300)
+                     PROPERTIES LABELS fast TIMEOUT 300 ENVIRONMENT OMP_WAIT_POLICY=passive)
