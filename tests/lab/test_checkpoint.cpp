@@ -177,6 +177,37 @@ TEST(Checkpoint, ShearRunResumedMidStrokeEndsAsTheUninterruptedRun) {
   }
 }
 
+// A tapered, oval stalk with Weibull bond-strength scatter (per-bond strengths in the model, the shear rig placed
+// against the shaped stalk): resumed as it ran; another scatter seed builds another model and is refused by name.
+TEST(Checkpoint, ShapedStalkWithStrengthScatterResumesAndAnotherSeedIsRefused) {
+  const Threads scope(1);
+  ShearSpec spec = cutting_shear();
+  spec.stalk.taper = 0.1;
+  spec.stalk.ovality = 0.1;
+  spec.stalk.strength_weibull_modulus = 3.0;
+  spec.rig.blade.width = 12e-3;
+  const ShearResult full = run_shear(spec);
+  ASSERT_GT(full.broken_bonds, 10);
+  const auto dir = fresh_dir("shaped");
+  RunCheckpoints write;
+  write.policy.dir = dir;
+  write.policy.every_steps = step_after_break(full, full.breaks.size() / 3);
+  write.policy.after_write = [](std::int64_t) { return true; };
+  EXPECT_THROW(run_shear(spec, {}, write), RunInterrupted);
+  RunCheckpoints resume;
+  resume.resume = dir;
+  ShearSpec other = spec;
+  other.stalk.strength_weibull_seed = 2;
+  try {
+    run_shear(other, {}, resume);
+    ADD_FAILURE() << "a resume with another scatter seed should be refused";
+  } catch (const CheckpointError& e) {
+    EXPECT_NE(std::string(e.what()).find("stalk.strength_weibull_seed"), std::string::npos) << e.what();
+  }
+  expect_same_run(full, run_shear(spec, {}, resume), spec, "shaped stalk");
+  std::filesystem::remove_all(dir);
+}
+
 // Checkpoints written every few steps by a run that goes on: the run is unchanged by writing them.
 TEST(Checkpoint, WritingCheckpointsDoesNotChangeTheRun) {
   const Threads scope(1);
