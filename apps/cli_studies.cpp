@@ -104,6 +104,9 @@ void add_gap_diagnose_options(CLI::App* cmd, GapDiagnoseOptions& o) {
   cmd->add_option("--bootstrap", o.bootstrap, "bootstrap resamples")->capture_default_str()->check(CLI::Range(100, 100000));
   cmd->add_option("--seed", o.seed, "seed of the bootstrap and permutation tests")->capture_default_str();
   cmd->add_flag("--decoy", o.decoy, "also try the uniform strength scale (absorbed by the base calibration)");
+  cmd->add_option("--calibration-sd", o.calibration_sd, "trust in the model's calibration: SD of a prior on the "
+                  "recalibration's ln stiffness and ln strength (0: recalibrate freely)")->capture_default_str()
+      ->check(CLI::Range(0.0, 10.0));
 }
 
 void add_gap_blindtest_options(CLI::App* cmd, GapBlindtestOptions& o) {

@@ -75,6 +75,7 @@ int run_gap_diagnose_command(const GapDiagnoseOptions& opt) {
   dopt.include_decoy = opt.decoy;
   dopt.effects = split_list(opt.effects);
   dopt.calibrate_on = calib;
+  if (opt.calibration_sd > 0.0) dopt.calibration_sd = opt.calibration_sd;
   for (const std::string& id : dopt.effects) (void)gap::effect_by_id(id);  // unknown ids fail before any run
   std::set<gap::TestKind> kinds;
   for (const gap::Sample& s : data.samples) kinds.insert(s.test);
@@ -157,7 +158,12 @@ int run_gap_diagnose_command(const GapDiagnoseOptions& opt) {
         gap::ReportInputs::CurveTriple t;
         t.sample = id;
         for (int r : rows)
-          if (data.samples[r].id == id) t.measured = *data.samples[r].curve;
+          if (data.samples[r].id == id) {
+            // As the diagnosis sees it: toe-corrected (gap/features.h).
+            const gap::CurveFeatures cf = gap::extract_features(*data.samples[r].curve);
+            t.measured.displacement = cf.displacement;
+            t.measured.force = cf.force;
+          }
         t.before = sims[j++].curve;
         if (winner) t.after = sims[j++].curve;
         in.curves.push_back(t);

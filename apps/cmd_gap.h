@@ -19,6 +19,7 @@ struct GapDiagnoseOptions {
   int bootstrap = 2000;
   std::uint64_t seed = 12345;
   bool decoy = false;
+  double calibration_sd = 0.0;       // prior SD of the recalibration (0: free)
 };
 int run_gap_diagnose_command(const GapDiagnoseOptions& opt);
 

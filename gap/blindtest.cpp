@@ -335,6 +335,10 @@ BlindTestResult run_blindtest(SimRunner& model, SimRunner& truth, const BlindTes
   write_text(out / "surrogate.json", sg.to_json().dump(2));
   DiagnosisOptions dopt = opt.diagnosis;
   dopt.include_decoy = true;
+  // The model is the truth's base calibration: trusted to within 5 % (what a calibration to another set of ten
+  // samples leaves: a packing scatter near 0.17 over sqrt(10)), not recalibrated freely to each dataset, which
+  // would absorb every effect's mean shift.
+  if (!std::isfinite(dopt.calibration_sd)) dopt.calibration_sd = 0.05;
   for (int t = 0; t < opt.trials; ++t) {
     char name[32];
     std::snprintf(name, sizeof name, "trial_%03d", t);

@@ -283,6 +283,7 @@ struct Problem {
   FeatureValues floor{};                // per feature: SD floor of the profile likelihood
   std::array<double, 2> fixed_delta{};  // used when !fit_delta
   bool fit_delta = true;
+  double delta_sd = std::numeric_limits<double>::infinity();  // prior SD of delta (DiagnosisOptions::calibration_sd)
 };
 
 // Predictions for a sample: base knobs delta plus the effects' knob levels.
@@ -317,6 +318,8 @@ double log_likelihood(const Problem& p, const std::vector<const Effect*>& effect
   double ll = 0.0;
   for (int f = 0; f < kFeatureCount; ++f)
     if (n[f] > 0) ll -= 0.5 * n[f] * std::log(rss[f] / n[f] + p.floor[f] * p.floor[f]);
+  if (p.fit_delta && std::isfinite(p.delta_sd))
+    ll -= 0.5 * (delta[0] * delta[0] + delta[1] * delta[1]) / (p.delta_sd * p.delta_sd);
   return ll;
 }
 
@@ -432,14 +435,6 @@ Holdout holdout(const Problem& p, const std::vector<const Effect*>& effects, con
   return h;
 }
 
-// Share of a signature outside the span of the base knobs' signatures (least squares projection).
-double outside_share(const Eigen::VectorXd& c, const Eigen::MatrixXd& base) {
-  const double norm = c.norm();
-  if (!(norm > 1e-12)) return 0.0;
-  const Eigen::VectorXd coef = base.colPivHouseholderQr().solve(c);
-  return (c - base * coef).norm() / norm;
-}
-
 }  // namespace
 
 Diagnosis diagnose(const Dataset& data, const std::vector<int>& samples, const Surrogate& sg, const DiagnosisOptions& opt) {
@@ -486,6 +481,7 @@ Diagnosis diagnose_measured(const Dataset& data, const std::vector<int>& samples
   Problem p;
   p.sg = &sg;
   p.ctx = ctx_all;
+  p.delta_sd = opt.calibration_sd;
   for (const MeasuredSample& m : measured) {
     FeatureValues r;
     for (int f = 0; f < kFeatureCount; ++f) r[f] = m.y[f] - sg.base[f];
@@ -523,6 +519,12 @@ Diagnosis diagnose_measured(const Dataset& data, const std::vector<int>& samples
   }
   const Fit base_fit = fit(p, {}, rows);
   d.recalibration = base_fit.delta;
+  // The same problem with the recalibration free: a candidate is named only if it beats that too, so that a gap a
+  // recalibration removes (a calibration off for these samples) is never put down to an unmodelled effect.
+  Problem p_free = p;
+  p_free.delta_sd = std::numeric_limits<double>::infinity();
+  const bool prior_on = p.fit_delta && std::isfinite(p.delta_sd);
+  const Fit base_free = prior_on ? fit(p_free, {}, rows) : base_fit;
 
   // ---- where along the curve ----
   const int K = std::max(2, sg.packings);
@@ -553,9 +555,10 @@ Diagnosis diagnose_measured(const Dataset& data, const std::vector<int>& samples
   }
   double sum_excess = 0.0;
   for (const PhaseGap& g : d.where) sum_excess += std::max(0.0, g.excess);
+  bool phase_significant = false;
   for (PhaseGap& g : d.where) {
     g.share = sum_excess > 0.0 ? std::max(0.0, g.excess) / sum_excess : 0.0;
-    if (g.p_value < opt.significance / F && g.excess > best_excess) best_excess = g.excess, d.located_phase = g.phase;
+    phase_significant |= g.p_value < opt.significance / F;
   }
 
   // ---- where across samples: recalibrated residuals against each covariate ----
@@ -658,10 +661,23 @@ Diagnosis diagnose_measured(const Dataset& data, const std::vector<int>& samples
     }
     return c;
   };
-  Eigen::MatrixXd base_cols(static_cast<Eigen::Index>(rows.size()) * F, 2);
-  const double h = 0.1;
-  base_cols.col(0) = signature([&](const SampleContext& c) { return predict(sg, {}, {}, {h, 0.0}, c); }) / h;
-  base_cols.col(1) = signature([&](const SampleContext& c) { return predict(sg, {}, {}, {0.0, h}, c); }) / h;
+  // What the base calibration can absorb: the nearest signature the base knobs alone produce at any levels (a
+  // two-parameter family, searched directly: its linear span would overstate it), as a share of the candidate's.
+  const auto outside_base = [&](const Eigen::VectorXd& c) {
+    const double norm = c.norm();
+    if (!(norm > 1e-12)) return 0.0;
+    const auto objective = [&](const std::vector<double>& x) {
+      const Eigen::VectorXd b = signature([&](const SampleContext& sc) { return predict(sg, {}, {}, {x[0], x[1]}, sc); });
+      return (c - b).squaredNorm();
+    };
+    lab::MinimizeOptions mo;
+    mo.max_evaluations = 400;
+    mo.record_history = false;
+    double best = c.squaredNorm();
+    for (const std::vector<double>& x0 : {std::vector<double>{0.0, 0.0}, {0.3, 0.3}, {-0.3, -0.3}, {0.3, -0.3}, {-0.3, 0.3}})
+      best = std::min(best, lab::minimize_bounded(objective, {-1.5, -1.5}, {1.5, 1.5}, x0, mo).f);
+    return std::sqrt(best) / norm;
+  };
   const double n_obs = std::max(1, base_fit.observations);
   for (const Effect& e : effects) {
     CandidateResult cr;
@@ -674,6 +690,9 @@ Diagnosis diagnose_measured(const Dataset& data, const std::vector<int>& samples
     for (std::size_t q = 0; q < e.params.size(); ++q) cr.params.emplace_back(e.params[q].name, cr.theta[q]);
     cr.log_likelihood_gain = f1.ll - base_fit.ll;
     cr.evidence = cr.log_likelihood_gain - 0.5 * static_cast<double>(e.params.size()) * std::log(n_obs);
+    cr.evidence_beyond_recalibration =
+        prior_on ? fit(p_free, one, rows).ll - base_free.ll - 0.5 * static_cast<double>(e.params.size()) * std::log(n_obs)
+                 : cr.evidence;
     // Identifiability: each parameter's secant signature from the neutral point.
     double share = 0.0;
     bool any_signature = false;
@@ -689,7 +708,7 @@ Diagnosis diagnose_measured(const Dataset& data, const std::vector<int>& samples
         return predict(sg, one, {th}, {0.0, 0.0}, sc);
       });
       if (c.norm() > 1e-9) any_signature = true;
-      share = std::max(share, outside_share(c, base_cols));
+      share = std::max(share, outside_base(c));
     }
     cr.identifiable_share = share;
     cr.identifiable = any_signature && share >= opt.identifiability_threshold;
@@ -711,7 +730,8 @@ Diagnosis diagnose_measured(const Dataset& data, const std::vector<int>& samples
     return a.evidence > b.evidence;
   });
   for (CandidateResult& cr : d.ranking)
-    if (cr.identifiable && cr.evidence > opt.evidence_threshold && cr.shrink_loo.estimate > 0.0) {
+    if (cr.identifiable && cr.evidence > opt.evidence_threshold && cr.evidence_beyond_recalibration > 0.0 &&
+        cr.shrink_loo.estimate > 0.0) {
       cr.named = true;
       d.winner = cr.effect;
       break;
@@ -751,9 +771,13 @@ Diagnosis diagnose_measured(const Dataset& data, const std::vector<int>& samples
         if (!d.best_pair || cr.evidence > d.best_pair->evidence) d.best_pair = cr;
       }
   }
-  // Verdict.
-  bool significant = !d.located_phase.empty();
+  // Verdict. The gap is located (the phase of the largest excess) once anything departs: a phase beyond the noise
+  // (F test, Bonferroni over the features), a covariate trend (Holm), or a named effect.
+  bool significant = phase_significant;
   for (const CovariateTrend& t : d.trends) significant |= t.test.p_adjusted < opt.significance;
+  if (significant || !d.winner.empty())
+    for (const PhaseGap& g : d.where)
+      if (g.excess > best_excess) best_excess = g.excess, d.located_phase = g.phase;
   std::ostringstream vt;
   if (!d.winner.empty()) {
     const CandidateResult& w = *std::find_if(d.ranking.begin(), d.ranking.end(), [](const CandidateResult& c) { return c.named; });
@@ -780,6 +804,7 @@ Interval oracle_shrink(const Diagnosis& d, const std::vector<FeatureValues>& kno
                        const DiagnosisOptions& opt) {
   Problem p0, p1;
   p0.sg = p1.sg = &sg;
+  p0.delta_sd = p1.delta_sd = opt.calibration_sd;
   p0.ctx = p1.ctx = d.contexts;
   for (std::size_t i = 0; i < d.residual.size(); ++i) {
     p0.r.push_back(d.residual[i]);
@@ -818,6 +843,7 @@ nlohmann::json candidate_json(const CandidateResult& c) {
   for (const auto& [k, v] : c.params) j["params"][k] = v;
   j["log_likelihood_gain"] = c.log_likelihood_gain;
   j["evidence"] = c.evidence;
+  j["evidence_beyond_recalibration"] = c.evidence_beyond_recalibration;
   j["shrink_loo"] = interval_json(c.shrink_loo);
   if (c.shrink_logo) j["shrink_logo"] = interval_json(*c.shrink_logo);
   j["named"] = c.named;

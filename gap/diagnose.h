@@ -106,6 +106,11 @@ struct DiagnosisOptions {
   bool include_decoy = false;
   std::vector<std::string> effects;     // empty: every candidate
   std::vector<int> calibrate_on;        // samples for the base recalibration only (empty: none held apart)
+  // How far the base model's own calibration is trusted: a Gaussian prior of this SD on the recalibration's knob
+  // levels (ln stiffness, ln strength) when they are refitted with the samples. Infinity: the model is
+  // recalibrated freely to these samples (a model calibrated elsewhere, or not at all); 0.05 for a model calibrated
+  // to the population the samples come from (the blind test).
+  double calibration_sd = std::numeric_limits<double>::infinity();
   std::string group_column;             // leave-one-group-out over this group covariate (empty: the first one)
   FeatureOptions features;
 };
@@ -135,6 +140,9 @@ struct CandidateResult {
   std::vector<double> theta;
   double log_likelihood_gain = 0.0;
   double evidence = 0.0;                // gain - (k/2) ln n
+  // The same against a base recalibrated freely (no prior on its levels): what the candidate adds beyond any
+  // recalibration. Equal to evidence when the recalibration is already free.
+  double evidence_beyond_recalibration = 0.0;
   Interval shrink_loo;                  // 1 - held-out gap after / before
   std::optional<Interval> shrink_logo;  // leave one group out
   bool named = false;

@@ -1,5 +1,6 @@
 #include "gap/report.h"
 
+#include <cctype>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -59,7 +60,8 @@ std::vector<fs::path> write_report(const ReportInputs& in, const fs::path& out) 
      << "**Verdict: " << d.verdict << ".** " << d.verdict_text << ".\n\n"
      << "- Samples diagnosed: " << d.samples << "; model: " << in.protocol << "\n"
      << "- Resolution: " << in.resolution << "\n"
-     << "- Cost: " << sg.engine_runs << " engine runs for the surrogates (" << sg.packings << " packings x (1 + 8 knobs x 4 levels), "
+     << "- Cost: " << sg.engine_runs << " engine runs for the surrogates now (" << sg.base_packings << " base packings, "
+     << sg.packings << " of them x 8 knobs x 4 levels; runs cached earlier are not counted), "
      << num(sg.particle_steps, 3) << " particle-steps, " << std::lround(sg.engine_wall_s) << " s of engine time), wall time of the diagnosis "
      << std::lround(in.wall_s) << " s\n"
      << "- Base recalibration fitted to the samples: bond stiffness x " << num(std::exp(d.recalibration[0])) << ", strength x "
@@ -108,7 +110,7 @@ std::vector<fs::path> write_report(const ReportInputs& in, const fs::path& out) 
       spec.title = "sample " + t.sample;
       spec.x_label = "travel [mm]";
       spec.y_label = "force [N]";
-      spec.series.push_back(curve_series("measured", t.measured));
+      spec.series.push_back(curve_series("measured (toe corrected)", t.measured));
       if (!t.before.displacement.empty()) spec.series.push_back(curve_series("model (recalibrated)", t.before));
       if (!t.after.displacement.empty()) spec.series.push_back(curve_series("model + " + d.winner, t.after));
       plot(spec, "curves_" + t.sample + ".png", "sample " + t.sample + ": measured, model before and after");
@@ -137,20 +139,22 @@ std::vector<fs::path> write_report(const ReportInputs& in, const fs::path& out) 
     if (s.x.size() < 2) continue;
     spec.series.push_back(s);
     spec.key = "off";
-    plot(spec, "trend_" + c + ".png", "peak residual against " + c);
+    std::string file = "trend_";
+    for (char ch : c) file += std::isalnum(static_cast<unsigned char>(ch)) ? ch : '_';
+    plot(spec, file + ".png", "peak residual against " + c);
   }
   md << "\n## Which effect\n\n"
      << "Each candidate fitted with the base recalibration; evidence = log-likelihood gain - (k/2) ln n (BIC; > 3 is "
         "strong); identifiable share = the part of its signature the bond stiffness and strength knobs cannot absorb; "
         "shrink = 1 - held-out squared gap after / before (leave one out, and leave one group out).\n\n"
-     << "| rank | effect | identifiable | parameters | evidence | shrink (LOO) | shrink (LOGO) |\n|---:|---|---|---|---:|---|---|\n";
+     << "| rank | effect | identifiable | parameters | evidence | beyond recal. | shrink (LOO) | shrink (LOGO) |\n|---:|---|---|---|---:|---:|---|---|\n";
   int rank = 0;
   for (const CandidateResult& c : d.ranking) {
     std::ostringstream ps;
     for (std::size_t q = 0; q < c.params.size(); ++q) ps << (q ? ", " : "") << c.params[q].first << " " << num(c.params[q].second);
     md << "| " << ++rank << " | " << (c.named ? "**" + c.effect + "**" : c.effect) << " | "
        << (c.identifiable ? "yes (" + pct(c.identifiable_share) + ")" : "no: " + c.identifiability_note) << " | " << ps.str()
-       << " | " << num(c.evidence) << " | " << ci(c.shrink_loo, false) << " | "
+       << " | " << num(c.evidence) << " | " << num(c.evidence_beyond_recalibration) << " | " << ci(c.shrink_loo, false) << " | "
        << (c.shrink_logo ? ci(*c.shrink_logo, false) : std::string("-")) << " |\n";
   }
   if (d.best_pair)

@@ -15,12 +15,14 @@ namespace stalklab::gap {
 namespace {
 namespace fs = std::filesystem;
 
+// The blind test's specimen shortened (12 mm long, 8 mm span, 1.5 mm stroke) and loaded at 0.5 m/s, so that a
+// run takes about a second: the truth and the model share the protocol, so its rate bias is no gap.
 SimProtocol small_protocol() {
   SimProtocol p = SimProtocol::coarse_preview();
-  p.bend.stalk.particle_radius = 0.6e-3;
-  p.bend.stalk.bond.radius = 0.54e-3;
-  p.bend.stalk.length = 20e-3;
-  p.bend.rig.span = 15e-3;
+  p.bend.stalk.length = 12e-3;
+  p.bend.rig.span = 8e-3;
+  p.bend.stroke = 1.5e-3;
+  p.bend.probe_speed = 0.5;
   return p;
 }
 
@@ -35,8 +37,8 @@ TEST(GapBlindTest, SmallRunCommitsToItsKeysFindsTheEffectAndResumes) {
   const fs::path out = fs::temp_directory_path() / "stalklab_gap_blindtest_smoke";
   fs::remove_all(out);
   BlindTestOptions o;
-  o.trials = 2;
-  o.samples = 8;
+  o.trials = 1;
+  o.samples = 12;
   o.packings = 2;
   o.seed = 3;
   o.hidden = {"covariate:moisture"};
@@ -49,8 +51,8 @@ TEST(GapBlindTest, SmallRunCommitsToItsKeysFindsTheEffectAndResumes) {
     r = run_blindtest(model, model, o, out);
     EXPECT_GT(model.runs(), 0);
   }
-  ASSERT_EQ(r.trials.size(), 2u);
-  EXPECT_EQ(r.effect_trials, 2);
+  ASSERT_EQ(r.trials.size(), 1u);
+  EXPECT_EQ(r.effect_trials, 1);
   for (const TrialResult& t : r.trials) {
     char name[32];
     std::snprintf(name, sizeof name, "trial_%03d", t.trial);
@@ -67,7 +69,7 @@ TEST(GapBlindTest, SmallRunCommitsToItsKeysFindsTheEffectAndResumes) {
     EXPECT_TRUE(fs::exists(dir / "curves" / "S01.csv"));
     EXPECT_TRUE(fs::exists(dir / "diagnosis.json"));
   }
-  EXPECT_GE(r.top1_accuracy, 0.5) << r.markdown();
+  EXPECT_EQ(r.trials[0].named, "covariate:moisture") << r.markdown();
   EXPECT_GE(r.shrink_error_mean, 0.0);
   // A rerun reads the finished trials back and runs nothing.
   SimRunner again(small_protocol(), out / "runs", 2);
