@@ -64,7 +64,21 @@ int run_gap_diagnose_command(const GapDiagnoseOptions& opt) {
     const auto eq = opt.calibrate_on.find('=');
     if (eq == std::string::npos || eq == 0)
       throw std::invalid_argument("--calibrate-on '" + opt.calibrate_on + "': expected COLUMN=VALUE, e.g. batch=A");
-    calib = gap::select_samples(data, opt.calibrate_on.substr(0, eq), opt.calibrate_on.substr(eq + 1));
+    const std::string col = opt.calibrate_on.substr(0, eq), val = opt.calibrate_on.substr(eq + 1);
+    calib = gap::select_samples(data, col, val);
+    if (calib.empty()) {
+      std::set<std::string> present;
+      for (const gap::Sample& s : data.samples) {
+        if (auto it = s.labels.find(col); it != s.labels.end()) present.insert(it->second);
+        if (auto it = s.numeric.find(col); it != s.numeric.end()) present.insert(format_number(it->second));
+        if (col == "test") present.insert(gap::to_string(s.test));
+        if (col == "sample") present.insert(s.id);
+      }
+      std::string list;
+      for (const std::string& v : present) list += (list.empty() ? "" : ", ") + v;
+      throw std::invalid_argument("--calibrate-on " + opt.calibrate_on + ": no sample of " + opt.manifest + " has " + col +
+                                  " = " + val + " (values present: " + list + ")");
+    }
     say("base recalibration on " + std::to_string(calib.size()) + " samples (" + opt.calibrate_on + "), diagnosis on the rest");
   }
   ensure_directory(opt.out);

@@ -199,4 +199,12 @@ PY
 if "$tool" calibrate all --verify-only --direct-only --out "$out/calbad" > "$out/calbad.log" 2>&1; then
   echo "--verify-only with --direct-only accepted"; exit 1; fi
 grep -q -- "--verify-only and --direct-only exclude each other" "$out/calbad.log" || { cat "$out/calbad.log"; exit 1; }
+# gap diagnose: bad input is refused before any engine run, naming what would be valid.
+manifest="$(dirname "$0")/../examples/gap/blind_example/manifest.csv"
+if "$tool" gap diagnose "$manifest" --effects moisture --out "$out/gap" > "$out/gapbad.log" 2>&1; then
+  echo "gap diagnose --effects moisture accepted"; exit 1; fi
+grep -q "valid are geometry, covariate:NAME" "$out/gapbad.log" || { cat "$out/gapbad.log"; exit 1; }
+if "$tool" gap diagnose "$manifest" --calibrate-on batch=Z --out "$out/gap" > "$out/gapbad2.log" 2>&1; then
+  echo "gap diagnose --calibrate-on batch=Z accepted"; exit 1; fi
+grep -q "values present: A, B, C" "$out/gapbad2.log" || { cat "$out/gapbad2.log"; exit 1; }
 echo "cli smoke: ok"
