@@ -8,29 +8,12 @@
 #include <random>
 #include <sstream>
 
+#include "common/atomic_file.h"
 #include "common/units.h"
 
 namespace stalklab::gap {
 namespace fs = std::filesystem;
 namespace {
-
-void write_text(const fs::path& file, const std::string& text) {
-  const fs::path tmp = file.string() + ".tmp";
-  {
-    std::ofstream os(tmp, std::ios::binary);
-    os << text;
-    os.flush();
-    if (!os) throw std::runtime_error("cannot write " + tmp.string());
-  }
-  fs::rename(tmp, file);
-}
-
-std::string read_text(const fs::path& file) {
-  std::ifstream is(file, std::ios::binary);
-  std::ostringstream os;
-  os << is.rdbuf();
-  return os.str();
-}
 
 double uniform(std::mt19937_64& g, double a, double b) { return std::uniform_real_distribution<double>(a, b)(g); }
 double signed_uniform(std::mt19937_64& g, double a, double b) {
@@ -158,7 +141,7 @@ TruthKey generate_trial(SimRunner& truth, int trial, const BlindTestOptions& opt
     key.salt = salt.str();
   }
   fs::create_directories(dir / "curves");
-  write_text(dir / "key_hash.txt", key.hash() + "\n");
+  files::write_file_atomic(dir / "key_hash.txt", key.hash() + "\n");
   // Samples.
   const SimProtocol& proto = truth.protocol();
   const dem::StalkSpec base = proto.bend.stalk;
@@ -273,7 +256,7 @@ TruthKey generate_trial(SimRunner& truth, int trial, const BlindTestOptions& opt
       }
     }
   }
-  write_text(dir / "manifest.csv", manifest.str());
+  files::write_file_atomic(dir / "manifest.csv", manifest.str());
   return key;
 }
 
@@ -332,7 +315,7 @@ BlindTestResult run_blindtest(SimRunner& model, SimRunner& truth, const BlindTes
   say("building the diagnoser's surrogate (" + std::to_string(opt.packings) + " packings x (1 + " +
       std::to_string(opt.knobs.empty() ? kKnobCount : static_cast<int>(opt.knobs.size())) + " knobs x 4 levels) runs)");
   const Surrogate sg = build_surrogate(model, TestKind::kBend, plan, progress);
-  write_text(out / "surrogate.json", sg.to_json().dump(2));
+  files::write_file_atomic(out / "surrogate.json", sg.to_json().dump(2));
   DiagnosisOptions dopt = opt.diagnosis;
   dopt.include_decoy = true;
   // The model is the truth's base calibration: trusted to within 5 % (what a calibration to another set of ten
@@ -344,7 +327,7 @@ BlindTestResult run_blindtest(SimRunner& model, SimRunner& truth, const BlindTes
     std::snprintf(name, sizeof name, "trial_%03d", t);
     const fs::path dir = out / name;
     if (fs::exists(dir / "trial.json")) {
-      res.trials.push_back(trial_from_json(nlohmann::json::parse(read_text(dir / "trial.json"))));
+      res.trials.push_back(trial_from_json(nlohmann::json::parse(files::read_file_bytes(dir / "trial.json"))));
       say(std::string(name) + ": done earlier, read back");
       continue;
     }
@@ -357,13 +340,13 @@ BlindTestResult run_blindtest(SimRunner& model, SimRunner& truth, const BlindTes
     std::vector<int> all(data.samples.size());
     for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
     const Diagnosis d = diagnose(data, all, sg, dopt);
-    write_text(dir / "diagnosis.json", d.to_json().dump(2));
+    files::write_file_atomic(dir / "diagnosis.json", d.to_json().dump(2));
     // Then the key.
     nlohmann::json kj = key.to_json();
     kj["key_hash"] = tr.key_hash;
     for (int f = 0; f < kFeatureCount; ++f)
       kj["signature"][feature_info(f).name] = std::isfinite(key.signature[f]) ? nlohmann::json(key.signature[f]) : nlohmann::json();
-    write_text(dir / "key.json", kj.dump(2));
+    files::write_file_atomic(dir / "key.json", kj.dump(2));
     tr.hidden = key.effect;
     tr.theta = key.theta;
     tr.named = d.winner;
@@ -381,7 +364,7 @@ BlindTestResult run_blindtest(SimRunner& model, SimRunner& truth, const BlindTes
       for (const CandidateResult& c : d.ranking)
         if (c.effect == "uniform_strength" && c.identifiable) tr.note = "decoy NOT flagged non-identifiable";
     }
-    write_text(dir / "trial.json", trial_json(tr).dump(2));
+    files::write_file_atomic(dir / "trial.json", trial_json(tr).dump(2));
     say(std::string(name) + ": hidden " + tr.hidden + ", named " + (tr.named.empty() ? "none" : tr.named) + ", located " +
         (tr.located.empty() ? "-" : tr.located) + " (oracle " + (tr.oracle_phase.empty() ? "-" : tr.oracle_phase) + ")");
     res.trials.push_back(tr);

@@ -11,6 +11,7 @@
 #include <sstream>
 #include <system_error>
 
+#include "common/atomic_file.h"
 #include "common/units.h"
 
 namespace stalklab::gap {
@@ -427,24 +428,10 @@ void write_curve_csv(const Curve& c, const fs::path& file) {
     *p++ = '\n';
     text.append(buf, p);
   }
-  const fs::path tmp = file.string() + ".tmp";
-  {
-    std::ofstream os(tmp, std::ios::binary | std::ios::trunc);
-    if (!os) throw DataError(tmp.string() + ": cannot write (" + std::strerror(errno) + ")");
-    os << text;
-    os.flush();
-    if (!os) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      throw DataError(tmp.string() + ": write failed (disk full?)");
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, file, ec);
-  if (ec) {
-    std::error_code ignored;
-    fs::remove(tmp, ignored);
-    throw DataError(file.string() + ": cannot move " + tmp.string() + " into place (" + ec.message() + ")");
+  try {
+    files::write_file_atomic(file, text);
+  } catch (const std::runtime_error& e) {
+    throw DataError(e.what());
   }
 }
 

@@ -413,26 +413,20 @@ Interval ratio_interval(const std::vector<double>& after, const std::vector<doub
   return bootstrap(n, stat, opt.bootstrap, opt.seed + 17);
 }
 
-struct Holdout {
-  std::vector<double> before, after;  // per held-out sample
-};
-
-// Held-out gaps: for each fold (a list of rows held out), fit on the rest, predict the fold.
-Holdout holdout(const Problem& p, const std::vector<const Effect*>& effects, const std::vector<std::vector<int>>& folds,
-                const std::vector<int>& rows, const FeatureValues& s) {
-  Holdout h;
+// Held-out gaps: for each fold (a list of rows held out), fit the base knobs and `effects` on the rest and take
+// the squared standardised gap of each held-out sample (no effects: the base recalibration alone).
+std::vector<double> held_out_gaps(const Problem& p, const std::vector<const Effect*>& effects,
+                                  const std::vector<std::vector<int>>& folds, const std::vector<int>& rows,
+                                  const FeatureValues& s) {
+  std::vector<double> gaps;
   for (const auto& fold : folds) {
     std::vector<int> train;
     for (int i : rows)
       if (std::find(fold.begin(), fold.end(), i) == fold.end()) train.push_back(i);
-    const Fit f0 = fit(p, {}, train);
-    const Fit f1 = fit(p, effects, train);
-    for (int i : fold) {
-      h.before.push_back(sample_gap(p.r[i], predict(*p.sg, {}, {}, f0.delta, p.ctx[i]), s));
-      h.after.push_back(sample_gap(p.r[i], predict(*p.sg, effects, f1.theta, f1.delta, p.ctx[i]), s));
-    }
+    const Fit f = fit(p, effects, train);
+    for (int i : fold) gaps.push_back(sample_gap(p.r[i], predict(*p.sg, effects, f.theta, f.delta, p.ctx[i]), s));
   }
-  return h;
+  return gaps;
 }
 
 }  // namespace
@@ -678,6 +672,9 @@ Diagnosis diagnose_measured(const Dataset& data, const std::vector<int>& samples
       best = std::min(best, lab::minimize_bounded(objective, {-1.5, -1.5}, {1.5, 1.5}, x0, mo).f);
     return std::sqrt(best) / norm;
   };
+  // The base recalibration's held-out gaps: the "before" of every candidate's shrink, computed once.
+  const std::vector<double> loo_before = held_out_gaps(p, {}, loo, rows, d.noise_sd);
+  const std::vector<double> logo_before = logo.empty() ? std::vector<double>{} : held_out_gaps(p, {}, logo, rows, d.noise_sd);
   const double n_obs = std::max(1, base_fit.observations);
   for (const Effect& e : effects) {
     CandidateResult cr;
@@ -717,12 +714,8 @@ Diagnosis diagnose_measured(const Dataset& data, const std::vector<int>& samples
     else if (!cr.identifiable)
       cr.identifiability_note = "the base calibration absorbs it: only " + std::to_string(std::lround(100 * share)) +
                                 " % of its signature lies outside the bond stiffness and strength knobs";
-    const Holdout hl = holdout(p, one, loo, rows, d.noise_sd);
-    cr.shrink_loo = ratio_interval(hl.after, hl.before, opt);
-    if (!logo.empty()) {
-      const Holdout hg = holdout(p, one, logo, rows, d.noise_sd);
-      cr.shrink_logo = ratio_interval(hg.after, hg.before, opt);
-    }
+    cr.shrink_loo = ratio_interval(held_out_gaps(p, one, loo, rows, d.noise_sd), loo_before, opt);
+    if (!logo.empty()) cr.shrink_logo = ratio_interval(held_out_gaps(p, one, logo, rows, d.noise_sd), logo_before, opt);
     d.ranking.push_back(cr);
   }
   std::stable_sort(d.ranking.begin(), d.ranking.end(), [](const CandidateResult& a, const CandidateResult& b) {
@@ -741,9 +734,8 @@ Diagnosis diagnose_measured(const Dataset& data, const std::vector<int>& samples
     const Effect* w = nullptr;
     for (const Effect& e : effects)
       if (e.id == d.winner) w = &e;
-    const Holdout hl = holdout(p, w ? std::vector<const Effect*>{w} : std::vector<const Effect*>{}, loo, rows, d.noise_sd);
-    d.gap_before = bootstrap_mean(hl.before, opt.bootstrap, opt.seed + 31);
-    d.gap_after = bootstrap_mean(hl.after, opt.bootstrap, opt.seed + 32);
+    d.gap_before = bootstrap_mean(loo_before, opt.bootstrap, opt.seed + 31);
+    d.gap_after = bootstrap_mean(w ? held_out_gaps(p, {w}, loo, rows, d.noise_sd) : loo_before, opt.bootstrap, opt.seed + 32);
   }
   // The best pair among the three leading identifiable candidates with positive evidence.
   {
@@ -766,8 +758,7 @@ Diagnosis diagnose_measured(const Dataset& data, const std::vector<int>& samples
         for (std::size_t e = 0; e < 2; ++e)
           for (std::size_t q = 0; q < two[e]->params.size(); ++q)
             cr.params.emplace_back(two[e]->id + "." + two[e]->params[q].name, f2.theta[e][q]);
-        const Holdout hl = holdout(p, two, loo, rows, d.noise_sd);
-        cr.shrink_loo = ratio_interval(hl.after, hl.before, opt);
+        cr.shrink_loo = ratio_interval(held_out_gaps(p, two, loo, rows, d.noise_sd), loo_before, opt);
         if (!d.best_pair || cr.evidence > d.best_pair->evidence) d.best_pair = cr;
       }
   }
@@ -815,16 +806,10 @@ Interval oracle_shrink(const Diagnosis& d, const std::vector<FeatureValues>& kno
   for (int f = 0; f < kFeatureCount; ++f) p0.floor[f] = p1.floor[f] = 0.1 * d.noise_sd[f];
   std::vector<int> rows(d.residual.size());
   std::iota(rows.begin(), rows.end(), 0);
-  std::vector<double> before, after;
-  for (int i : rows) {
-    std::vector<int> train;
-    for (int j : rows)
-      if (j != i) train.push_back(j);
-    const Fit f0 = fit(p0, {}, train);
-    const Fit f1 = fit(p1, {}, train);
-    before.push_back(sample_gap(p0.r[i], predict(sg, {}, {}, f0.delta, p0.ctx[i]), d.noise_sd));
-    after.push_back(sample_gap(p1.r[i], predict(sg, {}, {}, f1.delta, p1.ctx[i]), d.noise_sd));
-  }
+  std::vector<std::vector<int>> loo;
+  for (int i : rows) loo.push_back({i});
+  const std::vector<double> before = held_out_gaps(p0, {}, loo, rows, d.noise_sd);
+  const std::vector<double> after = held_out_gaps(p1, {}, loo, rows, d.noise_sd);
   return ratio_interval(after, before, opt);
 }
 

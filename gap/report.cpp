@@ -5,21 +5,12 @@
 #include <fstream>
 #include <sstream>
 
+#include "common/atomic_file.h"
 #include "render/plot.h"
 
 namespace stalklab::gap {
 namespace fs = std::filesystem;
 namespace {
-
-void write_text(const fs::path& file, const std::string& text) {
-  const fs::path tmp = file.string() + ".tmp";
-  {
-    std::ofstream os(tmp, std::ios::binary);
-    os << text;
-    if (!os) throw std::runtime_error("cannot write " + tmp.string());
-  }
-  fs::rename(tmp, file);
-}
 
 std::string pct(double v) {
   std::ostringstream os;
@@ -46,6 +37,22 @@ render::PlotSeries curve_series(const std::string& label, const Curve& c) {
   s.label = label;
   for (std::size_t i = 0; i < c.displacement.size(); ++i) s.x.push_back(c.displacement[i] * 1e3), s.y.push_back(c.force[i]);
   return s;
+}
+
+// A figure of one series of points.
+render::PlotSpec points_plot(const std::string& title, const std::string& x_label, const std::string& y_label,
+                             const std::string& label, std::vector<double> x, std::vector<double> y) {
+  render::PlotSpec spec;
+  spec.title = title;
+  spec.x_label = x_label;
+  spec.y_label = y_label;
+  render::PlotSeries s;
+  s.label = label;
+  s.points = true;
+  s.x = std::move(x);
+  s.y = std::move(y);
+  spec.series.push_back(std::move(s));
+  return spec;
 }
 
 }  // namespace
@@ -92,15 +99,11 @@ std::vector<fs::path> write_report(const ReportInputs& in, const fs::path& out) 
   }
   md << "\nLocated phase: **" << (d.located_phase.empty() ? "none (within noise)" : d.located_phase) << "**.\n\n";
   {
-    render::PlotSpec spec;
-    spec.title = "phase shares of the gap";
-    spec.x_label = "phase (1 elastic, 2 peak, 3 pre-peak, 4 post-peak energy, 5 secondary peak)";
-    spec.y_label = "share of the excess [-]";
-    render::PlotSeries s;
-    s.label = "share";
-    s.points = true;
-    for (std::size_t f = 0; f < d.where.size(); ++f) s.x.push_back(static_cast<double>(f + 1)), s.y.push_back(d.where[f].share);
-    spec.series.push_back(s);
+    std::vector<double> x, y;
+    for (std::size_t f = 0; f < d.where.size(); ++f) x.push_back(static_cast<double>(f + 1)), y.push_back(d.where[f].share);
+    const render::PlotSpec spec = points_plot("phase shares of the gap",
+                                              "phase (1 elastic, 2 peak, 3 pre-peak, 4 post-peak energy, 5 secondary peak)",
+                                              "share of the excess [-]", "share", x, y);
     plot(spec, "phase_shares.png", "phase shares");
   }
   if (!in.curves.empty()) {
@@ -124,20 +127,14 @@ std::vector<fs::path> write_report(const ReportInputs& in, const fs::path& out) 
     md << "| " << t.covariate << " | " << t.feature << " | " << num(t.test.statistic) << " | " << num(t.test.p_value, 2)
        << " | " << num(t.test.p_adjusted, 2) << " |\n";
   for (const std::string& c : in.data->numeric_covariates) {
-    render::PlotSpec spec;
-    spec.title = "peak residual against " + c;
-    spec.x_label = c;
-    spec.y_label = "ln(measured / model) of the peak [-]";
-    render::PlotSeries s;
-    s.label = "samples";
-    s.points = true;
+    std::vector<double> x, y;
     for (std::size_t i = 0; i < d.sample_ids.size(); ++i)
       for (const Sample& smp : in.data->samples)
         if (smp.id == d.sample_ids[i])
           if (auto it = smp.numeric.find(c); it != smp.numeric.end() && std::isfinite(d.residual[i][1]))
-            s.x.push_back(it->second), s.y.push_back(d.residual[i][1]);
-    if (s.x.size() < 2) continue;
-    spec.series.push_back(s);
+            x.push_back(it->second), y.push_back(d.residual[i][1]);
+    if (x.size() < 2) continue;
+    render::PlotSpec spec = points_plot("peak residual against " + c, c, "ln(measured / model) of the peak [-]", "samples", x, y);
     spec.key = "off";
     std::string file = "trend_";
     for (char ch : c) file += std::isalnum(static_cast<unsigned char>(ch)) ? ch : '_';
@@ -161,15 +158,9 @@ std::vector<fs::path> write_report(const ReportInputs& in, const fs::path& out) 
     md << "\nBest pair: " << d.best_pair->effect << ", evidence " << num(d.best_pair->evidence) << ", shrink (LOO) "
        << ci(d.best_pair->shrink_loo, false) << ".\n";
   {
-    render::PlotSpec spec;
-    spec.title = "candidate ranking";
-    spec.x_label = "rank";
-    spec.y_label = "evidence (log Bayes factor, BIC)";
-    render::PlotSeries s;
-    s.label = "evidence";
-    s.points = true;
-    for (std::size_t i = 0; i < d.ranking.size(); ++i) s.x.push_back(static_cast<double>(i + 1)), s.y.push_back(d.ranking[i].evidence);
-    spec.series.push_back(s);
+    std::vector<double> x, y;
+    for (std::size_t i = 0; i < d.ranking.size(); ++i) x.push_back(static_cast<double>(i + 1)), y.push_back(d.ranking[i].evidence);
+    const render::PlotSpec spec = points_plot("candidate ranking", "rank", "evidence (log Bayes factor, BIC)", "evidence", x, y);
     md << "\n";
     plot(spec, "ranking.png", "candidate ranking");
   }
@@ -180,14 +171,14 @@ std::vector<fs::path> write_report(const ReportInputs& in, const fs::path& out) 
     md << "## Notes\n\n";
     for (const std::string& n : d.notes) md << "- " << n << "\n";
   }
-  write_text(out / "report.md", md.str());
+  files::write_file_atomic(out / "report.md", md.str());
   files.push_back(out / "report.md");
   nlohmann::json j = d.to_json();
   j["surrogate"] = sg.to_json();
   j["protocol"] = in.protocol;
   j["resolution"] = in.resolution;
   j["wall_s"] = in.wall_s;
-  write_text(out / "diagnosis.json", j.dump(2));
+  files::write_file_atomic(out / "diagnosis.json", j.dump(2));
   files.push_back(out / "diagnosis.json");
   return files;
 }

@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/atomic_file.h"
 #include "dem/health.h"
 #include "lab/stalk_params.h"
 
@@ -28,16 +29,6 @@ std::string hex(std::uint64_t v) {
   char buf[17];
   std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
   return buf;
-}
-
-void write_atomically(const fs::path& file, const std::string& text) {
-  const fs::path tmp = file.string() + ".tmp";
-  {
-    std::ofstream os(tmp, std::ios::binary);
-    os << text;
-    if (!os) throw std::runtime_error("cannot write " + tmp.string());
-  }
-  fs::rename(tmp, file);
 }
 
 nlohmann::json to_json(const SimResult& r) {
@@ -186,7 +177,7 @@ std::vector<SimResult> SimRunner::run(const std::vector<SimRequest>& requests, c
     for (int t; (t = next++) < static_cast<int>(todo.size());) {
       const int i = todo[t];
       SimResult r = run_one(requests[i]);
-      if (!cache_.empty()) write_atomically(cache_ / (keys[i] + ".json"), to_json(r).dump());
+      if (!cache_.empty()) files::write_file_atomic(cache_ / (keys[i] + ".json"), to_json(r).dump());
       std::lock_guard<std::mutex> lock(mu);
       ++runs_;
       wall_ += r.wall_s;
