@@ -20,6 +20,8 @@ struct RunProtocolSettings {
   // Bending responses are the linear zero-speed limit (lab::linear_zero_speed_limit) of a run at probe_speed and
   // one at half of it, run in the same batch; the summary keeps both.
   bool bending_zero_speed = false;
+  // Use runs marked `quasi_static: false` (kinetic/work above the bound up to the peak) instead of refusing them.
+  bool accept_non_quasi_static = false;
 };
 
 // Runs each request as `stalklab bend|shear --out RUNS/<test>_s<seed>_<key> --threads 1 ...`, `jobs` at a time;

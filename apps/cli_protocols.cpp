@@ -358,6 +358,8 @@ void add_sweep_options(CLI::App* cmd, SweepCli& c) {
   cmd->add_option("--out", c.options.out, "output folder (results.csv, summary.md, points/)")->capture_default_str();
   cmd->add_option("-j,--jobs", c.options.jobs, "runs at a time (one thread each)")->capture_default_str()
       ->check(CLI::Range(1, 256));
+  cmd->add_flag("--accept-non-quasi-static", c.options.accept.non_quasi_static, "use runs whose kinetic/work exceeds "
+                "the quasi-static bound up to the peak (summary quasi_static: false) instead of recording them as failed");
   SlurmOptions& s = c.options.slurm;
   cmd->add_option("--engine", c.options.engine, "where the runs execute: local (-j at a time) | slurm (an sbatch job "
                   "array; see docs/slurm.md)")->capture_default_str()->check(CLI::IsMember({"local", "slurm"}));

@@ -12,6 +12,9 @@ namespace {
 const char* const kZeroSpeedHelp =
     "each bending response is the linear zero-speed limit 2 sigma_c(v/2) - sigma_c(v) of runs at the probe speed "
     "and half of it (three times the bending cost; README \"Three-point bending protocol\")";
+constexpr const char* kAcceptDynamicHelp =
+    "use runs whose kinetic/work exceeds the quasi-static bound up to the peak (summary quasi_static: false) "
+    "instead of recording them as failed";
 
 // "on", "off", "on,off": the torque-feedback settings in the order they run (on first).
 std::vector<bool> feedback_settings(const std::string& text) {
@@ -58,6 +61,7 @@ void add_calibrate_options(CLI::App* cmd, CalibrateOptions& o) {
       ->check(CLI::Range(2, 50));
   cmd->add_flag("!--no-rate-check", o.check_rate, "skip the half-speed rerun of the verification");
   cmd->add_flag("--bending-zero-speed", o.protocol.bending_zero_speed, kZeroSpeedHelp);
+  cmd->add_flag("--accept-non-quasi-static", o.protocol.accept_non_quasi_static, kAcceptDynamicHelp);
   cmd->add_option("--levels-bending", o.levels_bending,
                   "bending factor levels (CSV code,kn_N_per_m3,kt_N_per_m3,Rj_m; e.g. the paper's Table 3)")
       ->check(CLI::ExistingFile);
@@ -83,6 +87,7 @@ void add_validate_options(CLI::App* cmd, ValidateOptions& o) {
       ->check(CLI::ExistingFile);
   cmd->add_flag("--json", o.json_only, "print only the JSON object on stdout");
   cmd->add_flag("--bending-zero-speed", o.protocol.bending_zero_speed, kZeroSpeedHelp);
+  cmd->add_flag("--accept-non-quasi-static", o.protocol.accept_non_quasi_static, kAcceptDynamicHelp);
 }
 
 // ---- gap ----

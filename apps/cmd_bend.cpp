@@ -55,7 +55,8 @@ int run_bend_command(const BendOptions& opt) {
   frames.finish();
   if (r.resumed_from_step >= 0)
     std::printf("continued from the checkpoint at stroke step %lld\n", static_cast<long long>(r.resumed_from_step));
-  print_run_stats(r.dt, r.time_step, static_cast<long long>(r.steps), r.threads, r.wall_s, r.kinetic_to_work_max);
+  print_run_stats(r.dt, r.time_step, static_cast<long long>(r.steps), r.threads, r.wall_s, r.kinetic_to_work_max,
+                  r.kinetic_to_work_to_peak_max);
   std::printf("F_max   = %.3f N at %.2f mm deflection, %s peak   (paper: mean 3.89 N over 20 stalks)\n", r.f_max,
               r.deflection_at_f_max * 1e3, spec.raw_peak ? "raw" : "filtered");
   std::printf("sigma_c = %.3f MPa = 8 F L3 / (pi D^3), L3 %.0f mm   (paper: 6.75 MPa)\n", r.sigma_c * 1e-6,
@@ -85,6 +86,8 @@ int run_bend_command(const BendOptions& opt) {
                              {"F_max_N", h.f_max},
                              {"sigma_c_Pa", h.sigma_c},
                              {"kinetic_to_work_max", h.kinetic_to_work_max},
+                             {"kinetic_to_work_to_peak_max", h.kinetic_to_work_to_peak_max},
+                             {"quasi_static", h.quasi_static},
                              {"F_max_relative_change", change},
                              {"F_max_linear_zero_speed_N", f0},
                              {"F_max_raw_N", h.f_max_raw},

@@ -110,7 +110,7 @@ lab::Executor make_process_executor(const fs::path& runs_dir, const dem::StalkSp
       try {
         std::ifstream in(pj[n].done_file);
         r.summary = nlohmann::json::parse(in);
-        refuse_invalid_run(r.summary);
+        refuse_invalid_run(r.summary, RunAcceptance{ps.accept_non_quasi_static});
         r.value = r.summary.at(pq[n]->test == lab::CalibTest::kBending ? "sigma_c_Pa" : "F_max_N").get<double>();
         r.ok = std::isfinite(r.value);
         if (!r.ok) r.error = "non-finite response in " + pj[n].done_file.string();

@@ -59,7 +59,8 @@ int run_shear_command(const ShearOptions& opt) {
   frames.finish();
   if (r.resumed_from_step >= 0)
     std::printf("continued from the checkpoint at stroke step %lld\n", static_cast<long long>(r.resumed_from_step));
-  print_run_stats(r.dt, r.time_step, static_cast<long long>(r.steps), r.threads, r.wall_s, r.kinetic_to_work_max);
+  print_run_stats(r.dt, r.time_step, static_cast<long long>(r.steps), r.threads, r.wall_s, r.kinetic_to_work_max,
+                  r.kinetic_to_work_to_peak_max);
   std::printf("F_max  = %.3f N at %.2f mm of blade travel, %s peak   (paper: %.2f N measured)\n", r.f_max,
               r.travel_at_f_max * 1e3, spec.raw_peak ? "raw" : "filtered", lab::kPaperShearForce);
   print_peaks(r.filtered, lab::peak_filter_description(spec.peak_filter_window, spec.stroke, spec.curve_points),
@@ -86,6 +87,8 @@ int run_shear_command(const ShearOptions& opt) {
                              {"energy_J", h.energy},
                              {"severed", h.severed},
                              {"kinetic_to_work_max", h.kinetic_to_work_max},
+                             {"kinetic_to_work_to_peak_max", h.kinetic_to_work_to_peak_max},
+                             {"quasi_static", h.quasi_static},
                              {"F_max_relative_change", change},
                              {"wall_s", h.wall_s}};
   }

@@ -76,12 +76,24 @@ std::string progress_text(const ProgressUpdate& u, bool terminal, int& tenths_pr
   return head + u.status + (f >= 1.0 ? std::string() : "  " + left) + "\n";
 }
 
-void refuse_invalid_run(const nlohmann::json& summary) {
+void refuse_invalid_run(const nlohmann::json& summary, const RunAcceptance& accept) {
   if (!summary.is_object() || !summary.contains("status")) return;
   const std::string status = summary["status"].is_string() ? summary["status"].get<std::string>() : "?";
-  if (status == "ok") return;
-  throw std::runtime_error("the run is not valid (status \"" + status + "\"): " +
-                           summary.value("message", std::string("no message")));
+  if (status != "ok")
+    throw std::runtime_error("the run is not valid (status \"" + status + "\"): " +
+                             summary.value("message", std::string("no message")));
+  const auto qs = summary.find("quasi_static");
+  if (!accept.non_quasi_static && qs != summary.end() && qs->is_boolean() && !qs->get<bool>()) {
+    auto number = [&](const char* key) {
+      char text[32] = "?";
+      if (summary.contains(key) && summary[key].is_number()) std::snprintf(text, sizeof text, "%.4g", summary[key].get<double>());
+      return std::string(text);
+    };
+    throw std::runtime_error("the run is not quasi-static (kinetic/work " + number("kinetic_to_work_to_peak_max") +
+                             " up to the peak, above the bound " + number("kinetic_to_work_bound") +
+                             "): its peak carries inertia; run it slower or with less mass scaling, or pass "
+                             "--accept-non-quasi-static to use it anyway");
+  }
 }
 
 void write_run_options(const fs::path& out, const std::string& command, const std::vector<std::string>& args) {

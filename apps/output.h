@@ -20,8 +20,13 @@ std::string format_duration(double seconds);
 
 // A run whose summary.json says it is no valid result (status "unstable": it went wrong and reports no metric)
 // is refused with its message, so that sweep, compare, calibrate and validate record it as a failed run instead of
-// reading a metric from it. A summary without a status is a valid one.
-void refuse_invalid_run(const nlohmann::json& summary);
+// reading a metric from it. A summary without a status is a valid one. So is a run marked `quasi_static: false`
+// (kinetic/work above lab::kQuasiStaticBound up to its peak) refused, unless `accept.non_quasi_static`
+// (--accept-non-quasi-static on sweep, compare and calibrate).
+struct RunAcceptance {
+  bool non_quasi_static = false;
+};
+void refuse_invalid_run(const nlohmann::json& summary, const RunAcceptance& accept = {});
 
 // Progress of a run, as a terminal and a log file each want it. On a terminal: a bar rewritten in place (a
 // carriage return first; a newline once done). Written to a file or a pipe (a compare's per-design log.txt, a

@@ -43,12 +43,14 @@ void print_stalk(const dem::StalkSpec& s, const std::string& source) {
 }
 
 void print_run_stats(double dt, const dem::TimeStepReport& time_step, long long steps, int threads, double wall_s,
-                     double kinetic_to_work_max) {
+                     double kinetic_to_work_max, double kinetic_to_work_to_peak_max) {
   std::printf("time step: %.3e s (%s)\n", dt, time_step.describe().c_str());
-  std::printf("steps %lld on %d threads in %s; kinetic/work max %.4f past 10 %% of the stroke (%s the "
-              "quasi-static bound %.2f)\n",
-              steps, threads, format_duration(wall_s).c_str(), kinetic_to_work_max,
-              kinetic_to_work_max < lab::kQuasiStaticBound ? "within" : "ABOVE", lab::kQuasiStaticBound);
+  const bool quasi_static = kinetic_to_work_to_peak_max <= lab::kQuasiStaticBound;
+  std::printf("steps %lld on %d threads in %s; kinetic/work max %.4f up to the peak (%s the quasi-static bound %.2f%s), "
+              "%.4f over the whole run past 10 %% of the stroke\n",
+              steps, threads, format_duration(wall_s).c_str(), kinetic_to_work_to_peak_max,
+              quasi_static ? "within" : "ABOVE", lab::kQuasiStaticBound,
+              quasi_static ? "" : ": quasi_static false, which calibrate, sweep and compare refuse", kinetic_to_work_max);
 }
 
 void print_peaks(const lab::FilteredPeak& filtered, const std::string& filter, double raw_force, double raw_travel) {

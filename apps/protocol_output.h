@@ -24,9 +24,10 @@ void print_stroke_progress(double fraction, double travel_m, double force_n, int
 // The stalk line printed before a run: size, packing and the builder's statistics.
 // The stalk's line (sizes, packing, counts) and where its parameters came from.
 void print_stalk(const dem::StalkSpec& stalk, const std::string& source);
-// After a run: the time step and its terms, steps, threads, wall time and the quasi-static check.
+// After a run: the time step and its terms, steps, threads, wall time and the quasi-static check (kinetic/work up
+// to the peak against lab::kQuasiStaticBound, and over the whole run).
 void print_run_stats(double dt, const dem::TimeStepReport& time_step, long long steps, int threads, double wall_s,
-                     double kinetic_to_work_max);
+                     double kinetic_to_work_max, double kinetic_to_work_to_peak_max);
 // The "peaks:" line: the filtered peak with its filter, the raw one with its travel.
 void print_peaks(const lab::FilteredPeak& filtered, const std::string& filter, double raw_force, double raw_travel);
 // Runs a protocol command; a run that goes unstable (dem::InstabilityError) reports it: the message on stderr,

@@ -84,6 +84,7 @@ SweepSpec read_sweep(const Reader& top, const ValidOptions& valid) {
   s.name = top.string("name").value_or(s.name);
   const std::optional<std::string> protocol = top.string("protocol");
   const std::optional<std::int64_t> repeats = top.integer("repeats", 1, 1000);
+  const std::optional<bool> accept_dynamic = top.boolean("accept_non_quasi_static");
   const toml::node* metrics = top.node("metrics");
   const std::optional<Reader> fixed = top.table("fixed");
   const std::optional<Reader> grid = top.table("grid");
@@ -97,6 +98,7 @@ SweepSpec read_sweep(const Reader& top, const ValidOptions& valid) {
     top.fail("protocol", "'" + s.protocol + "' is not a sweepable protocol (valid: " + list + ")");
   }
   if (repeats) s.repeats = static_cast<int>(*repeats);
+  s.accept_non_quasi_static = accept_dynamic.value_or(false);
   if (metrics) {
     const toml::array* a = metrics->as_array();
     if (!a || a->empty()) top.fail("metrics", "expected a non-empty array of summary.json keys");
@@ -292,7 +294,7 @@ SweepReport run_sweep(const SweepSpec& spec, const SweepOptions& opt) {
       try {
         std::ifstream in(jobs[i].done_file);
         summary = nlohmann::json::parse(in);
-        refuse_invalid_run(summary);
+        refuse_invalid_run(summary, RunAcceptance{opt.accept.non_quasi_static || spec.accept_non_quasi_static});
         for (const std::string& m : spec.metrics) {
           if (!summary.contains(m)) {
             std::string keys;

@@ -39,6 +39,7 @@
 #include <string>
 #include <vector>
 
+#include "apps/output.h"
 #include "apps/slurm.h"
 
 namespace stalklab::app {
@@ -55,6 +56,9 @@ struct SweepSpec {
   std::vector<std::pair<std::string, std::pair<double, double>>> lhs; // option -> [low, high]
   std::vector<std::pair<std::string, std::vector<std::pair<std::string, std::string>>>> variants;
   std::string source;
+  // `accept_non_quasi_static = true`: runs marked quasi_static: false count as finished (a sweep of coarse or fast
+  // previews that says so); as --accept-non-quasi-static.
+  bool accept_non_quasi_static = false;
 };
 
 // `valid_options`: the protocol's option names (without "--"); empty = not checked.
@@ -84,6 +88,7 @@ struct SweepOptions {
   bool quiet = false;
   std::string engine = "local";                          // local | slurm
   bool dry_run = false;                                  // print what would run (slurm: the script), run nothing
+  RunAcceptance accept;                                  // runs marked quasi_static: false are failed unless accepted
   SlurmOptions slurm;
 };
 

@@ -185,7 +185,8 @@ BendResult run_bend(const BendSpec& spec, const BendProgress& progress, const St
   res.f_max = spec.raw_peak ? res.f_max_raw : res.filtered.force;
   res.deflection_at_f_max = spec.raw_peak ? res.deflection_at_f_max_raw : res.filtered.travel;
   res.sigma_c = bending_strength(res.f_max, spec.rig.span, spec.stalk.diameter);
-  record_run_end(res, sim, spec.stroke, wall_s(), [](const CurvePoint& p) { return p.deflection; });
+  record_run_end(res, sim, spec.stroke, res.deflection_at_f_max, wall_s(),
+                 [](const CurvePoint& p) { return p.deflection; });
   res.state_hash = sim.state_hash();
   return res;
 }
@@ -220,7 +221,9 @@ nlohmann::json BendResult::summary(const BendSpec& spec) const {
   j["wall_s"] = wall_s;
   j["threads"] = threads;
   j["kinetic_to_work_max"] = kinetic_to_work_max;
+  j["kinetic_to_work_to_peak_max"] = kinetic_to_work_to_peak_max;
   j["kinetic_to_work_bound"] = kQuasiStaticBound;
+  j["quasi_static"] = quasi_static;
   j["probe_speed_m_per_s"] = spec.probe_speed;
   j["density_scale"] = spec.stalk.density_scale;
   j["fine_mass_scaling"] = spec.stalk.fine_mass_scaling;

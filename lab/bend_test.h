@@ -90,6 +90,8 @@ struct BendResult {
   double deflection_at_f_max_raw = 0.0;  // [m]
   FilteredPeak filtered;          // the filtered peak, whichever the headline is
   double kinetic_to_work_max = 0.0;  // max KE/W over the samples past 10 % of the stroke
+  double kinetic_to_work_to_peak_max = 0.0;  // the same up to the headline peak (lab/loading.h kQuasiStaticBound)
+  bool quasi_static = true;  // kinetic_to_work_to_peak_max <= kQuasiStaticBound
   int particles = 0, bonds = 0, broken_bonds = 0;
   bool stopped_at_failure = false;   // the run ended before the stroke's end (BendSpec::stop_after_failure)
   double travel_end = 0.0;           // [m] probe travel at the run's end

@@ -217,6 +217,9 @@ std::string encode_checkpoint(const CheckpointRecord& c, const dem::State& state
   w.value(c.stroke.t_start);
   w.value(c.stroke.force_sum);
   w.value(c.stroke.force_steps);
+  w.value(c.stroke.energy_start.kinetic);
+  w.value(c.stroke.energy_start.stored);
+  w.value(c.stroke.energy_start.potential);
   w.vector(c.wall_point);
   w.vector(c.wall_velocity);
   w.vector(c.wall_work);
@@ -247,6 +250,9 @@ Checkpoint decode_checkpoint(std::string_view bytes, const std::string& source) 
   c.stroke.t_start = r.value<double>("the stroke start");
   c.stroke.force_sum = r.value<double>("the force sum");
   c.stroke.force_steps = r.value<std::int64_t>("the force steps");
+  c.stroke.energy_start.kinetic = r.value<double>("the stroke's starting energy");
+  c.stroke.energy_start.stored = r.value<double>("the stroke's starting energy");
+  c.stroke.energy_start.potential = r.value<double>("the stroke's starting energy");
   c.wall_point = r.vector<dem::Vec3>("the wall points");
   c.wall_velocity = r.vector<dem::Vec3>("the wall velocities");
   c.wall_work = r.vector<double>("the wall work");

@@ -67,6 +67,7 @@ struct StrokeProgress {
   double t_start = 0.0;                 // [s] simulation time at the start of the stroke
   double force_sum = 0.0;               // [N] tool reaction summed over the steps since the last sample
   std::int64_t force_steps = 0;
+  MechanicalEnergy energy_start;        // the energy check's reference (lab/loading.h energy_problem)
 };
 
 // run_stroke's side of checkpointing: when to write, what to write, and where to continue from.
@@ -100,7 +101,7 @@ CheckpointRecord capture_outputs(const dem::Simulation& sim);
 // Puts a checkpoint's walls, work and break log back into `sim` (its rig added, not yet initialised).
 void restore_outputs(dem::Simulation& sim, const CheckpointRecord& record, const std::string& source);
 
-inline constexpr std::uint32_t kCheckpointFormatVersion = 1;
+inline constexpr std::uint32_t kCheckpointFormatVersion = 2;  // 2: the stroke carries its starting energy
 std::string encode_checkpoint(const CheckpointRecord& record, const dem::State& state);
 Checkpoint decode_checkpoint(std::string_view bytes, const std::string& source);
 // DIR/checkpoint.bin, atomically; the folder is created.

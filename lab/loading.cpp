@@ -38,6 +38,38 @@ dem::MeshMotionFn descending_motion(const geometry::RigidTransform& start, const
   };
 }
 
+MechanicalEnergy mechanical_energy(const dem::Simulation& sim) {
+  const dem::Energies e = sim.energies();
+  const dem::Model& m = sim.model();
+  const dem::State& st = sim.state();
+  const dem::Vec3 g = sim.settings().gravity;
+  double potential = 0.0;
+  for (int i = 0; i < st.n_particles(); ++i) potential -= (m.mass[i] / m.mass_scale[i]) * dot(g, st.position[i]);
+  return {e.kinetic, e.bond + e.contact, potential};
+}
+
+std::optional<dem::HealthProblem> energy_problem(const StrokeSample& s, double stroke, std::int64_t step,
+                                                 const MechanicalEnergy& start, const MechanicalEnergy& now) {
+  if (s.travel < kEnergyCheckFromStroke * stroke) return std::nullopt;
+  const double gain = now.total() - start.total();
+  const double allowed = s.work + kEnergyCheckMargin * (std::abs(s.work) + start.stored + now.stored + start.kinetic) +
+                         kEnergyCheckFloor;
+  if (!(gain > allowed) && std::isfinite(gain)) return std::nullopt;
+  dem::HealthProblem p;
+  p.step = step;
+  p.time = s.time;
+  char what[400];
+  std::snprintf(what, sizeof what,
+                "the particles' mechanical energy grew by %.4g J since the stroke began (kinetic %.4g J, stored %.4g "
+                "J now), more than the work the tool has put in, %.4g J, allows (%.4g J with the integrator's margin), "
+                "at %.3f mm of travel",
+                gain, now.kinetic, now.stored, s.work, allowed, s.travel * 1e3);
+  p.what = what;
+  p.cause = "the run created energy: the integration diverged (a time step too large for a stiffness or a mass "
+            "scaling) or a body was placed overlapping the stalk";
+  return p;
+}
+
 std::int64_t run_stroke(dem::Simulation& sim, const LoadProfile& profile, const StrokeDriver& driver, int points,
                         const std::function<void(const StrokeSample&)>& sample,
                         const std::function<void(double, std::int64_t)>& progress, const StepObserver& on_step,
@@ -57,6 +89,8 @@ std::int64_t run_stroke(dem::Simulation& sim, const LoadProfile& profile, const 
                                 " does not lie inside this stroke of " + std::to_string(total) + " steps");
   const CheckpointPolicy* policy = checkpointing && checkpointing->policy.enabled() ? &checkpointing->policy : nullptr;
   auto last_write = std::chrono::steady_clock::now();
+  // The energy check's reference (energy_problem): the particles' mechanical energy at the stroke's start.
+  MechanicalEnergy energy_start = resume ? resume->energy_start : mechanical_energy(sim);
   for (std::int64_t k = k_first; k <= total; ++k) {
     if (driver.before_step) driver.before_step((static_cast<double>(k) - 0.5) * dt);
     sim.step();
@@ -79,6 +113,9 @@ std::int64_t run_stroke(dem::Simulation& sim, const LoadProfile& profile, const 
       s.kinetic = sim.kinetic_energy();
       s.work = driver.work();
       s.broken = static_cast<int>(sim.breaks().size());
+      if (sim.settings().health.enabled)
+        if (auto problem = energy_problem(s, profile.stroke, sim.state().step, energy_start, mechanical_energy(sim)))
+          throw dem::InstabilityError(*problem);
       sample(s);
       if (driver.finished && k < total && driver.finished()) {
         if (on_step) on_step(sim, s.time, s.travel, true);
@@ -93,7 +130,7 @@ std::int64_t run_stroke(dem::Simulation& sim, const LoadProfile& profile, const 
       const bool by_steps = policy->every_steps > 0 && k % policy->every_steps == 0;
       const bool by_time = policy->every_s > 0.0 && std::chrono::duration<double>(now - last_write).count() >= policy->every_s;
       if (by_steps || by_time) {
-        checkpointing->write({k, t_start, force_sum, force_steps});
+        checkpointing->write({k, t_start, force_sum, force_steps, energy_start});
         last_write = std::chrono::steady_clock::now();
         if (policy->after_write && policy->after_write(k)) throw RunInterrupted(k);
       }

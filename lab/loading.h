@@ -7,19 +7,30 @@
 #include <algorithm>
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "dem/health.h"
 #include "dem/mesh_body.h"
 #include "dem/simulation.h"
 #include "dem/stalk_builder.h"
 
 namespace stalklab::lab {
 
-// A run counts as quasi-static when the particles' kinetic energy stays below this fraction of the tool's work.
+// A run counts as quasi-static when the particles' kinetic energy stays below this fraction of the tool's work over
+// the loading, from 10 % of the stroke to the headline peak (`kinetic_to_work_to_peak_max`, `quasi_static` in
+// summary.json). The peak is what a protocol measures, and it is set by the state up to it; after the peak the
+// stalk fails, and a failure under displacement control releases stored elastic energy as motion (the fragments
+// spring back), in a real specimen as in the model, so the post-peak ratio (`kinetic_to_work_max`, the whole run past
+// 10 %) is reported but does not decide. Consumers (calibrate, sweep, compare) refuse a run with `quasi_static:
+// false` unless told otherwise (apps/output.h refuse_invalid_run).
 inline constexpr double kQuasiStaticBound = 0.05;
+// A run cannot create energy: past this fraction of the stroke, a gain of mechanical energy beyond the tool's work
+// stops the run as unstable (energy_problem below; run_stroke checks it at every sample).
+inline constexpr double kEnergyCheckFromStroke = 0.1;
 
 struct LoadProfile {
   double speed = 0.4;    // [m/s] > 0, after the ramp
@@ -44,6 +55,28 @@ struct StrokeSample {
   double work = 0.0;     // [J] work done by the tool on the particles
   int broken = 0;        // bonds broken so far
 };
+
+// The energy check (a run cannot create energy). The particles' mechanical energy, kinetic + stored (bonds and
+// particle-pair contacts, Simulation::energies) + gravitational potential (of the unscaled masses, which gravity acts
+// on), can grow only by the tool's work W: past kEnergyCheckFromStroke of `stroke`, a gain
+//   (E - E_start) - W > kEnergyCheckMargin (W + U_start + U + K_start) + kEnergyCheckFloor
+// is energy created, the mark of a diverging integration. The margin covers velocity Verlet's step-point energy
+// oscillation, O((omega dt)^2), about 5 % of the stored energy at the default step (tests/dem/test_engine.cpp);
+// damping, contact dissipation and the wall contacts' unstored energy only widen it. The floor, 1e-15 J, is below
+// the kinetic energy of one 0.05 mm particle creeping at 1 mm/s; it keeps round-off at rest from tripping it.
+struct MechanicalEnergy {
+  double kinetic = 0.0;    // [J] translational + rotational (scaled masses)
+  double stored = 0.0;     // [J] bonds + particle-pair contacts
+  double potential = 0.0;  // [J] gravity, -sum m_i g . x_i of the unscaled masses
+  double total() const { return kinetic + stored + potential; }
+};
+MechanicalEnergy mechanical_energy(const dem::Simulation& sim);
+inline constexpr double kEnergyCheckMargin = 0.1;
+inline constexpr double kEnergyCheckFloor = 1e-15;  // [J]
+// A problem when the sample's energy `now` (with the tool's work s.work) breaks the balance above against `start`;
+// none otherwise (also none before kEnergyCheckFromStroke of the stroke).
+std::optional<dem::HealthProblem> energy_problem(const StrokeSample& s, double stroke, std::int64_t step,
+                                                 const MechanicalEnergy& start, const MechanicalEnergy& now);
 
 struct StrokeDriver {
   // Called before each step with the step's mid-point time (from the start of the stroke); sets wall speeds.
@@ -95,12 +128,34 @@ void record_run_start(Result& r, const dem::Simulation& sim, const dem::StalkSta
   r.time_step = sim.time_step_report();
   r.threads = threads;
 }
-// After the stroke: the break log by mode, the wall time, and the largest kinetic-to-work ratio over the samples
-// past 10 % of the stroke (`travel_of(point)` reads a curve point's tool travel).
+// The largest kinetic-to-work ratio over the samples past kEnergyCheckFromStroke of the stroke: over the whole run
+// and up to the headline peak at `peak_travel` (`travel_of(point)` reads a curve point's tool travel; points carry
+// `kinetic` and `work`).
+struct KineticToWork {
+  double max = 0.0;          // the whole run
+  double to_peak_max = 0.0;  // up to the peak: decides quasi_static against kQuasiStaticBound
+  bool quasi_static() const { return to_peak_max <= kQuasiStaticBound; }
+};
+template <class Point, class TravelOf>
+KineticToWork kinetic_to_work(const std::vector<Point>& curve, double stroke, double peak_travel, TravelOf travel_of) {
+  KineticToWork k;
+  for (const auto& p : curve) {
+    const double travel = travel_of(p);
+    if (travel < kEnergyCheckFromStroke * stroke || p.work <= 0.0) continue;
+    k.max = std::max(k.max, p.kinetic / p.work);
+    if (travel <= peak_travel) k.to_peak_max = std::max(k.to_peak_max, p.kinetic / p.work);
+  }
+  return k;
+}
+
+// After the stroke: the break log by mode, the wall time, and the kinetic-to-work ratios (kinetic_to_work).
 template <class Result, class TravelOf>
-void record_run_end(Result& r, const dem::Simulation& sim, double stroke, double wall_s, TravelOf travel_of) {
-  for (const auto& p : r.curve)
-    if (travel_of(p) >= 0.1 * stroke && p.work > 0.0) r.kinetic_to_work_max = std::max(r.kinetic_to_work_max, p.kinetic / p.work);
+void record_run_end(Result& r, const dem::Simulation& sim, double stroke, double peak_travel, double wall_s,
+                    TravelOf travel_of) {
+  const KineticToWork k = kinetic_to_work(r.curve, stroke, peak_travel, travel_of);
+  r.kinetic_to_work_max = k.max;
+  r.kinetic_to_work_to_peak_max = k.to_peak_max;
+  r.quasi_static = k.quasi_static();
   r.breaks = sim.breaks();
   r.broken_bonds = static_cast<int>(r.breaks.size());
   for (const auto& b : r.breaks) ++r.broken_by_mode[dem::to_string(b.mode)];

@@ -278,7 +278,7 @@ ShearResult run_shear(const ShearSpec& spec, const ShearObserver& observer, cons
   res.filtered = filtered_peak_of(res.curve, [](const ShearPoint& p) { return p.travel; }, spec.peak_filter_window);
   res.f_max = spec.raw_peak ? res.f_max_raw : res.filtered.force;
   res.travel_at_f_max = spec.raw_peak ? res.travel_at_f_max_raw : res.filtered.travel;
-  record_run_end(res, sim, spec.stroke, wall_s(), [](const ShearPoint& p) { return p.travel; });
+  record_run_end(res, sim, spec.stroke, res.travel_at_f_max, wall_s(), [](const ShearPoint& p) { return p.travel; });
   res.crush_zone_width = crush_zone_width(res.breaks);
   res.state_hash = sim.state_hash();
   return res;
@@ -319,7 +319,9 @@ nlohmann::json ShearResult::summary(const ShearSpec& spec) const {
   j["wall_s"] = wall_s;
   j["threads"] = threads;
   j["kinetic_to_work_max"] = kinetic_to_work_max;
+  j["kinetic_to_work_to_peak_max"] = kinetic_to_work_to_peak_max;
   j["kinetic_to_work_bound"] = kQuasiStaticBound;
+  j["quasi_static"] = quasi_static;
   j["blade_speed_m_per_s"] = spec.blade_speed;
   j["density_scale"] = spec.stalk.density_scale;
   j["fine_mass_scaling"] = spec.stalk.fine_mass_scaling;

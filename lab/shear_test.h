@@ -95,6 +95,8 @@ struct ShearResult {
   double travel_end = 0.0;         // [m] blade travel when the run ended (< stroke: stopped after severance)
   double crush_zone_width = 0.0;   // [m] 5-95 % spread of the broken bonds' x positions
   double kinetic_to_work_max = 0.0;
+  double kinetic_to_work_to_peak_max = 0.0;  // the same up to the headline peak (lab/loading.h kQuasiStaticBound)
+  bool quasi_static = true;  // kinetic_to_work_to_peak_max <= kQuasiStaticBound
   int particles = 0, bonds = 0, broken_bonds = 0;
   std::map<std::string, int> broken_by_mode;
   std::int64_t steps = 0;

@@ -53,5 +53,30 @@ TEST(RunStatus, AnUnstableRunIsRefusedWithItsMessageAndAValidOneIsRead) {
   }
 }
 
+TEST(RunStatus, ANonQuasiStaticRunIsRefusedWithItsRatioUnlessAccepted) {
+  const nlohmann::json dynamic{{"status", "ok"},
+                               {"F_max_N", 1.0},
+                               {"quasi_static", false},
+                               {"kinetic_to_work_to_peak_max", 0.0812},
+                               {"kinetic_to_work_bound", 0.05}};
+  try {
+    refuse_invalid_run(dynamic);
+    ADD_FAILURE() << "a run above the quasi-static bound was accepted";
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("not quasi-static"), std::string::npos) << what;
+    EXPECT_NE(what.find("0.0812"), std::string::npos) << what;
+    EXPECT_NE(what.find("0.05"), std::string::npos) << what;
+    EXPECT_NE(what.find("--accept-non-quasi-static"), std::string::npos) << what;
+  }
+  EXPECT_NO_THROW(refuse_invalid_run(dynamic, RunAcceptance{true}));
+  nlohmann::json quasi = dynamic;
+  quasi["quasi_static"] = true;
+  EXPECT_NO_THROW(refuse_invalid_run(quasi));
+  // Accepting inertia never accepts an unstable run.
+  EXPECT_THROW(refuse_invalid_run(nlohmann::json{{"status", "unstable"}, {"quasi_static", false}}, RunAcceptance{true}),
+               std::runtime_error);
+}
+
 }  // namespace
 }  // namespace stalklab::app

@@ -133,6 +133,49 @@ TEST(Bond, BreaksAtThePredictedLoadInEachPureMode) {
   }
 }
 
+// Combined loads (PC2004 eq. 12, EDEM's normal-stress criterion sigma = -F_n / A + |M_t| R_B / I, F_n < 0 in
+// tension): a bond held in tension at 60 % of sigma_max A breaks in bending at 40 % of the pure bending moment
+// sigma_max I / R_B; one held in compression at 50 % of it needs 150 %. The axial load is applied first and held,
+// then the pair is bent by opposite spins; the predicted moment uses the held normal force at the last step.
+TEST(Bond, AxialLoadShiftsTheBendingMomentAtFailureAsTheCriterionSays) {
+  const double smax = 2e6, tmax = 1e12;
+  struct Case {
+    const char* name;
+    double axial_fraction;  // of sigma_max A; > 0 tension, < 0 compression
+    double moment_fraction;  // predicted M / (sigma_max I / R_B)
+    BreakMode mode;
+  };
+  const Case cases[] = {{"tension 0.6", 0.6, 0.4, BreakMode::kTension},
+                        {"compression 0.5", -0.5, 1.5, BreakMode::kBending}};
+  for (const Case& c : cases) {
+    Pair p(bond_params(smax, tmax));
+    // Pull (or push) particle 1 along the bond until |F_n| reaches the fraction, then hold it there.
+    const double target = std::abs(c.axial_fraction) * smax * kArea;
+    p.st().velocity[1] = {c.axial_fraction > 0 ? 0.01 : -0.01, 0, 0};
+    for (int k = 0; k < 100000 && std::abs(p.st().bond_fn[0]) < target; ++k) p.sim->step();
+    p.st().velocity[1] = {0, 0, 0};
+    p.sim->step();
+    const double fn = p.st().bond_fn[0];  // held: tension negative
+    ASSERT_NEAR(std::abs(fn) / target, 1.0, 0.01) << c.name;
+    ASSERT_TRUE(p.sim->breaks().empty()) << c.name;
+    const double w = 400.0;
+    p.st().angular_velocity[0] = {0, -0.5 * w, 0};
+    p.st().angular_velocity[1] = {0, 0.5 * w, 0};
+    double last_moment = 0.0, last_fn = fn;
+    for (int k = 0; k < 20000 && p.sim->breaks().empty(); ++k) {
+      last_moment = norm(p.st().bond_mt[0]);
+      last_fn = p.st().bond_fn[0];
+      p.sim->step();
+    }
+    ASSERT_EQ(p.sim->breaks().size(), 1u) << c.name;
+    EXPECT_NEAR(last_fn / fn, 1.0, 1e-6) << c.name << ": the axial load changed while bending";
+    const double predicted = (smax + last_fn / kArea) * kInertia / kRb;
+    EXPECT_NEAR(last_moment / predicted, 1.0, 0.01) << c.name;
+    EXPECT_NEAR(predicted / (smax * kInertia / kRb), c.moment_fraction, 0.01) << c.name;
+    EXPECT_EQ(p.sim->breaks()[0].mode, c.mode) << c.name;
+  }
+}
+
 // A second bond population (ModelBuilder::bond_group, the stalk's rind): a pair whose two particles are both in
 // the group gets the group's constants, and breaks in tension at the group's sigma_max A; a mixed pair keeps the
 // material's set. Two separate pairs in one model, each pulled apart at the same rate.

@@ -9,6 +9,7 @@
 
 #include "dem/constants.h"
 #include "lab/bend_test.h"
+#include "lab/loading.h"
 
 namespace stalklab::lab {
 namespace {
@@ -45,7 +46,8 @@ TEST(BendTest, ShortStalkGivesAConsistentSummary) {
   EXPECT_LT(r.kinetic_to_work_max, 1.0);
   const nlohmann::json j = r.summary(spec);
   for (const char* key : {"F_max_N", "sigma_c_Pa", "particles", "bonds", "steps", "dt_s", "wall_s",
-                          "kinetic_to_work_max", "broken_bonds", "probe_speed_m_per_s", "density_scale"})
+                          "kinetic_to_work_max", "broken_bonds", "probe_speed_m_per_s", "density_scale",
+                          "kinetic_to_work_to_peak_max", "quasi_static"})
     EXPECT_TRUE(j.contains(key)) << key;
   EXPECT_EQ(j["particles"].get<int>(), r.particles);
   EXPECT_DOUBLE_EQ(j["particle_steps"].get<double>(), static_cast<double>(r.particles) * static_cast<double>(r.steps));
@@ -60,6 +62,35 @@ TEST(BendTest, ShortStalkGivesAConsistentSummary) {
   const BendResult rr = run_bend(raw);
   EXPECT_DOUBLE_EQ(rr.f_max, r.f_max_raw);  // the same run otherwise (deterministic)
   EXPECT_DOUBLE_EQ(rr.filtered.force, r.filtered.force);
+}
+
+// Quasi-static is decided up to the peak (lab/loading.h kQuasiStaticBound): the fragments' motion after it is
+// reported beside it (the whole run's maximum) but does not decide. Ratios past 10 % of the stroke only.
+TEST(BendTest, QuasiStaticIsDecidedUpToThePeak) {
+  const double stroke = 1.0;
+  auto point = [](double travel, double kinetic, double work) {
+    CurvePoint p;
+    p.deflection = travel;
+    p.kinetic = kinetic;
+    p.work = work;
+    return p;
+  };
+  auto travel = [](const CurvePoint& p) { return p.deflection; };
+  // Before 10 %: ignored (0.9); loading: 0.02 and 0.04; after the peak at 0.5: 0.3.
+  const std::vector<CurvePoint> curve = {point(0.05, 0.9, 1.0), point(0.2, 0.02, 1.0), point(0.5, 0.08, 2.0),
+                                         point(0.7, 0.9, 3.0)};
+  const KineticToWork k = kinetic_to_work(curve, stroke, 0.5, travel);
+  EXPECT_DOUBLE_EQ(k.to_peak_max, 0.04);
+  EXPECT_DOUBLE_EQ(k.max, 0.3);
+  EXPECT_TRUE(k.quasi_static());
+  // The same curve with its peak at the last point: the 0.3 now lies in the loading.
+  const KineticToWork late = kinetic_to_work(curve, stroke, 0.7, travel);
+  EXPECT_DOUBLE_EQ(late.to_peak_max, 0.3);
+  EXPECT_FALSE(late.quasi_static());
+  // Exactly at the bound counts as quasi-static.
+  const KineticToWork at = kinetic_to_work(std::vector<CurvePoint>{point(0.5, kQuasiStaticBound, 1.0)}, stroke, 1.0,
+                                           travel);
+  EXPECT_TRUE(at.quasi_static());
 }
 
 // Restitution 1 at every contact leaves no contact dashpot: every pair's damping coefficient is zero.

@@ -1,6 +1,8 @@
 // Shear protocol and severance detection.
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include <cmath>
 
 #include "dem/simulation.h"
@@ -131,11 +133,24 @@ TEST(ShearTest, EnergyIsTheIntegralOfForceOverTravel) {
   spec.stroke = 1.5e-3;
   spec.curve_points = 400;
   const ShearResult r = run_shear(spec);
-  double integral = 0.0;
-  for (std::size_t k = 1; k < r.curve.size(); ++k)
-    integral += 0.5 * (r.curve[k].force + r.curve[k - 1].force) * (r.curve[k].travel - r.curve[k - 1].travel);
   ASSERT_GT(r.energy, 0.0);
-  EXPECT_NEAR(integral / r.energy, 1.0, 0.05);
+  // The work is summed by the engine from the blade's power at every step (Simulation::mesh_work); the curve's
+  // interval means (every step's reaction averaged between two points) times the travel between them is the same
+  // sum taken independently, exact where the speed is constant and off only in the ramp's first 0.2 mm, where the
+  // blade has barely touched (measured: 3e-6 relative; bound 0.1 %). The single-step samples' trapezoid is noisier
+  // (measured +0.04 %; bound 1 %).
+  double means = 0.0, trapezoid = 0.0, previous = 0.0;
+  for (std::size_t k = 0; k < r.curve.size(); ++k) {
+    means += r.curve[k].force_mean * (r.curve[k].travel - previous);
+    if (k > 0) trapezoid += 0.5 * (r.curve[k].force + r.curve[k - 1].force) * (r.curve[k].travel - previous);
+    previous = r.curve[k].travel;
+  }
+  std::printf("blade work %.6g J; interval means %.6g J (%+.3f %%), trapezoid %.6g J (%+.2f %%)\n", r.energy, means,
+              100.0 * (means / r.energy - 1.0), trapezoid, 100.0 * (trapezoid / r.energy - 1.0));
+  EXPECT_NEAR(means / r.energy, 1.0, 1e-3);
+  EXPECT_NEAR(trapezoid / r.energy, 1.0, 0.01);
+  // The work at the last point is the same engine sum.
+  EXPECT_NEAR(r.curve.back().work / r.energy, 1.0, 1e-9);
 }
 
 TEST(ShearTest, CrushZoneWidthIsTheMiddleNinetyPercentSpread) {
