@@ -83,34 +83,20 @@ void finish_writing(std::ofstream& out, const std::filesystem::path& path) {
 
 }  // namespace
 
-LoadedMesh load_mesh(const std::filesystem::path& path, const LoadOptions& options) {
-  const std::string name = path.string();
+namespace {
+
+void check_options(const LoadOptions& options, const std::string& name) {
   if (!(options.unit_scale > 0.0) || !std::isfinite(options.unit_scale)) {
     std::ostringstream s;
     s << "mesh '" << name << "': unit_scale = " << options.unit_scale
       << "; valid is a finite number > 0 in metres per file unit (1 for metres, 1e-3 for millimetres)";
     throw MeshError(s.str());
   }
-  const Eigen::Matrix3d remap = remap_matrix(options.axes, name);
+}
 
-  std::error_code ec;
-  const auto status = std::filesystem::status(path, ec);
-  if (!std::filesystem::exists(status)) {
-    std::error_code cwd_ec;
-    const auto cwd = std::filesystem::current_path(cwd_ec);
-    throw MeshError("mesh file '" + name + "' not found (working directory '" + cwd.string() +
-                    "'); give the path of an existing STL, OBJ, PLY or glTF file");
-  }
-  if (!std::filesystem::is_regular_file(status)) {
-    throw MeshError("mesh file '" + name + "' is not a regular file; give the path of an STL, OBJ, PLY or glTF file");
-  }
-  if (!std::ifstream(path, std::ios::binary)) {
-    throw MeshError("mesh file '" + name + "' exists but cannot be read (permissions?)");
-  }
-
-  Assimp::Importer importer;
-  const unsigned flags = kImportFlags | (options.assimp_join_vertices ? aiProcess_JoinIdenticalVertices : 0u);
-  const aiScene* scene = importer.ReadFile(name, flags);
+// The scene assimp read (or nullptr) -> the mesh in StalkLab axes and metres, welded and validated.
+LoadedMesh scene_to_mesh(const Assimp::Importer& importer, const aiScene* scene, const std::string& name,
+                         const LoadOptions& options, const Eigen::Matrix3d& remap) {
   if (!scene || !scene->mRootNode || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE)) {
     const char* why = importer.GetErrorString();
     throw MeshError("mesh file '" + name + "' could not be read as a mesh (assimp: " +
@@ -154,6 +140,48 @@ LoadedMesh load_mesh(const std::filesystem::path& path, const LoadOptions& optio
                                      " point or line primitives (only triangles are used)");
   }
   return loaded;
+}
+
+}  // namespace
+
+LoadedMesh load_mesh(const std::filesystem::path& path, const LoadOptions& options) {
+  const std::string name = path.string();
+  check_options(options, name);
+  const Eigen::Matrix3d remap = remap_matrix(options.axes, name);
+
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (!std::filesystem::exists(status)) {
+    std::error_code cwd_ec;
+    const auto cwd = std::filesystem::current_path(cwd_ec);
+    throw MeshError("mesh file '" + name + "' not found (working directory '" + cwd.string() +
+                    "'); give the path of an existing STL, OBJ, PLY or glTF file");
+  }
+  if (!std::filesystem::is_regular_file(status)) {
+    throw MeshError("mesh file '" + name + "' is not a regular file; give the path of an STL, OBJ, PLY or glTF file");
+  }
+  if (!std::ifstream(path, std::ios::binary)) {
+    throw MeshError("mesh file '" + name + "' exists but cannot be read (permissions?)");
+  }
+
+  Assimp::Importer importer;
+  const unsigned flags = kImportFlags | (options.assimp_join_vertices ? aiProcess_JoinIdenticalVertices : 0u);
+  const aiScene* scene = importer.ReadFile(name, flags);
+  return scene_to_mesh(importer, scene, name, options, remap);
+}
+
+LoadedMesh load_mesh_from_memory(std::string_view bytes, const std::string& format, const std::string& source_name,
+                                 const LoadOptions& options) {
+  check_options(options, source_name);
+  const Eigen::Matrix3d remap = remap_matrix(options.axes, source_name);
+  if (bytes.empty()) {
+    throw MeshError("mesh file '" + source_name + "' is empty; valid inputs are STL (ascii or binary), OBJ, PLY or "
+                    "glTF 2.0 holding triangles");
+  }
+  Assimp::Importer importer;
+  const unsigned flags = kImportFlags | (options.assimp_join_vertices ? aiProcess_JoinIdenticalVertices : 0u);
+  const aiScene* scene = importer.ReadFileFromMemory(bytes.data(), bytes.size(), flags, format.c_str());
+  return scene_to_mesh(importer, scene, source_name, options, remap);
 }
 
 void write_stl_binary(const TriangleMesh& mesh, const std::filesystem::path& path) {

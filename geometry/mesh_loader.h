@@ -15,6 +15,8 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <string>
+#include <string_view>
 
 #include "geometry/triangle_mesh.h"
 
@@ -50,6 +52,11 @@ struct LoadedMesh {
 // Throws MeshError naming `path` when the file is missing, unreadable, not a mesh assimp can read, incomplete,
 // holds no triangles, has non-finite coordinates, or fails validation; or when options are invalid.
 LoadedMesh load_mesh(const std::filesystem::path& path, const LoadOptions& options = {});
+// The same from a file's bytes in memory (the fuzz targets, tests/fuzz): `format` is the extension assimp picks
+// its reader by ("stl", "obj", "ply", "gltf", "glb"); `source_name` names the mesh in messages and is its source().
+// Files the bytes refer to (an OBJ's mtllib, a glTF's buffer uri) are looked up in the working directory.
+LoadedMesh load_mesh_from_memory(std::string_view bytes, const std::string& format, const std::string& source_name,
+                                 const LoadOptions& options = {});
 
 // Binary STL (80-byte header that does not start with "solid", little-endian float32). Coordinates are written
 // as float: ~7 significant digits. Throws MeshError naming `path` when it cannot be written.
