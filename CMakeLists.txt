@@ -23,6 +23,9 @@ option(STALKLAB_WITH_ASSIMP  "Mesh loading through assimp" ON)
 option(STALKLAB_WITH_OSMESA  "Headless rendering through OSMesa" ON)
 option(STALKLAB_BUILD_TESTS  "Build the GoogleTest suite" ON)
 option(STALKLAB_BUILD_BENCH  "Build the benchmarks" ON)
+# libFuzzer targets of the file parsers (tests/fuzz, bench/run_fuzz.sh); clang only. Without it the same targets
+# still build with a replay driver and run their seed corpora and crash reproducers as tests.
+option(STALKLAB_FUZZ         "Build the libFuzzer targets of the file parsers (clang)" OFF)
 
 # ---- dependencies (Debian packages; scripts/setup.sh installs them) ----
 find_package(Eigen3 3.4 CONFIG REQUIRED)
@@ -92,4 +95,7 @@ add_subdirectory(apps)
 if(STALKLAB_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(STALKLAB_BUILD_TESTS OR STALKLAB_FUZZ)
+  add_subdirectory(tests/fuzz)  # fuzz targets: replay tests in every build, libFuzzer binaries with STALKLAB_FUZZ
 endif()
