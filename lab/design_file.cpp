@@ -40,7 +40,11 @@ void read_stalk(const std::optional<Reader>& t, const std::string& source, const
       fs::path p(file);
       if (p.is_relative()) p = base_dir / p;
       if (!fs::exists(p)) r.fail("file", "no such file '" + p.string() + "'");
-      params = load_stalk_toml(p);
+      try {
+        params = load_stalk_toml(p);
+      } catch (const StalkParamsError& e) {  // the stalk file's own error, under the design's key
+        r.fail("file", e.what());
+      }
     }
     // The geometry keys are those of the parameter file's [stalk] table, read by the same code over the file's
     // values.

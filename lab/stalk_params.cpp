@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <mutex>
 #include <sstream>
@@ -208,6 +209,12 @@ StalkParameters parse_stalk_toml(std::string_view text, const std::string& sourc
 }
 
 StalkParameters load_stalk_toml(const fs::path& path, const StalkParameters& base) {
+  // A folder or a device (a design's `file = "."`, "/dev/zero") opens as a stream too: it read as an empty file
+  // (the built-in stalk, silently) or never ended.
+  std::error_code ec;
+  if (fs::exists(path, ec) && !fs::is_regular_file(path, ec))
+    throw StalkParamsError(path.string() + ": not a regular file; give a stalk parameter file (TOML, like "
+                           "calibration/stalk.toml)");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw StalkParamsError(path.string() + ": cannot read the stalk parameter file");
   std::ostringstream os;
