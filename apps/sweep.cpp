@@ -30,6 +30,8 @@ using ValidOptions = std::map<std::string, std::set<std::string>>;
 
 std::string num(double v) { return format_number(v); }
 
+constexpr double kMaxSweepRuns = 100000;  // the most runs one sweep file may expand to
+
 std::string option_of(const std::string& key) {
   std::string o = key;
   std::replace(o.begin(), o.end(), '_', '-');
@@ -148,6 +150,21 @@ SweepSpec read_sweep(const Reader& top, const ValidOptions& valid) {
   for (const auto& [k, _] : s.fixed) once(k, fixed);
   for (const auto& [k, _] : s.grid) once(k, grid);
   for (const auto& [k, _] : s.lhs) once(k, lhs);
+  // A short file can ask for more runs than memory holds (a grid's product times the LHS points, the variants and
+  // the repeats): refused before expand_sweep lists them.
+  double runs = static_cast<double>(s.repeats) * std::max<double>(1.0, static_cast<double>(s.variants.size())) *
+                std::max(1, s.lhs_points);
+  std::string product;
+  for (const auto& [k, v] : s.grid) {
+    runs *= static_cast<double>(v.size());
+    product += std::to_string(v.size()) + " " + k + " x ";
+  }
+  if (runs > kMaxSweepRuns)
+    top.fail("", "expands to " + num(runs) + " runs (" + product + std::to_string(std::max(1, s.lhs_points)) +
+                     " LHS points x " +
+                     std::to_string(std::max<std::size_t>(1, s.variants.size())) + " variants x " +
+                     std::to_string(s.repeats) + " repeats); at most " + num(kMaxSweepRuns) +
+                     " runs are valid: split the sweep");
   return s;
 }
 
