@@ -2,6 +2,7 @@
 #include "geometry/mesh_loader.h"
 
 #include <array>
+#include <cctype>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -94,6 +95,55 @@ void check_options(const LoadOptions& options, const std::string& name) {
   }
 }
 
+// assimp 5.2's PLY reader never returns on a header without 'end_header' (an unknown keyword, a truncated header)
+// and allocates whatever an element line declares: the header is checked here first. `bytes`: the whole file.
+void check_ply_header(std::string_view bytes, const std::string& name) {
+  const auto fail = [&name](int line, const std::string& what) {
+    throw MeshError("mesh file '" + name + "': PLY header line " + std::to_string(line) + ": " + what +
+                    "; a PLY header is 'ply', 'format ascii|binary_little_endian|binary_big_endian 1.0', then "
+                    "element, property, comment or obj_info lines, and ends with 'end_header'");
+  };
+  std::size_t pos = 0;
+  int line_no = 0;
+  while (true) {
+    if (pos >= bytes.size()) fail(line_no, "the file ends before 'end_header'");
+    std::size_t eol = bytes.find('\n', pos);
+    if (eol == std::string_view::npos) eol = bytes.size();
+    std::string_view line = bytes.substr(pos, eol - pos);
+    pos = eol + 1;
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    std::istringstream words{std::string(line)};
+    std::string keyword;
+    words >> keyword;
+    if (line_no == 1) {
+      if (keyword != "ply") fail(1, "expected 'ply'");
+      continue;
+    }
+    if (keyword == "end_header") return;
+    if (keyword == "element") {
+      std::string element;
+      long long count = -1;
+      words >> element >> count;
+      if (element.empty() || count < 0) fail(line_no, "expected 'element NAME COUNT'");
+      // Every element takes at least one byte after the header, in any format.
+      if (static_cast<unsigned long long>(count) > bytes.size())
+        fail(line_no, "element '" + element + "' declares " + std::to_string(count) + " entries but the file has " +
+                          std::to_string(bytes.size()) + " bytes");
+    } else if (keyword != "format" && keyword != "property" && keyword != "comment" && keyword != "obj_info") {
+      fail(line_no, "'" + keyword + "' is not a header keyword (valid: format, element, property, comment, "
+                    "obj_info, end_header)");
+    }
+  }
+}
+
+bool is_ply(std::string_view format_or_extension) {
+  std::string f(format_or_extension);
+  if (!f.empty() && f.front() == '.') f.erase(0, 1);
+  for (char& c : f) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return f == "ply";
+}
+
 // The scene assimp read (or nullptr) -> the mesh in StalkLab axes and metres, welded and validated.
 LoadedMesh scene_to_mesh(const Assimp::Importer& importer, const aiScene* scene, const std::string& name,
                          const LoadOptions& options, const Eigen::Matrix3d& remap) {
@@ -164,6 +214,13 @@ LoadedMesh load_mesh(const std::filesystem::path& path, const LoadOptions& optio
     throw MeshError("mesh file '" + name + "' exists but cannot be read (permissions?)");
   }
 
+  if (is_ply(path.extension().string())) {
+    std::ifstream in(path, std::ios::binary);
+    std::ostringstream bytes;
+    bytes << in.rdbuf();
+    check_ply_header(bytes.str(), name);
+  }
+
   Assimp::Importer importer;
   const unsigned flags = kImportFlags | (options.assimp_join_vertices ? aiProcess_JoinIdenticalVertices : 0u);
   const aiScene* scene = importer.ReadFile(name, flags);
@@ -178,6 +235,7 @@ LoadedMesh load_mesh_from_memory(std::string_view bytes, const std::string& form
     throw MeshError("mesh file '" + source_name + "' is empty; valid inputs are STL (ascii or binary), OBJ, PLY or "
                     "glTF 2.0 holding triangles");
   }
+  if (is_ply(format)) check_ply_header(bytes, source_name);
   Assimp::Importer importer;
   const unsigned flags = kImportFlags | (options.assimp_join_vertices ? aiProcess_JoinIdenticalVertices : 0u);
   const aiScene* scene = importer.ReadFileFromMemory(bytes.data(), bytes.size(), flags, format.c_str());

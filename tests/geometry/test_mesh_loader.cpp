@@ -199,6 +199,33 @@ TEST(MeshLoader, GarbageFileIsAnErrorNamingThePath) {
   expect_error_naming(dir / "garbage.gltf", "could not be read as a mesh");
 }
 
+// assimp 5.2's PLY reader never returned on these headers (found by tests/fuzz's mesh_ply target); the loader checks
+// the header first. Also through load_mesh_from_memory, which the fuzz target uses.
+TEST(MeshLoader, BrokenPlyHeaderIsAnErrorNamingThePathAndLine) {
+  const TempDir dir("ply_header");
+  const TriangleMesh box = reference_box();
+  const std::string good = ply_text(box);
+  const auto with = [&good](const std::string& from, const std::string& to) {
+    std::string t = good;
+    const auto at = t.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    return t.replace(at, from.size(), to);
+  };
+  write_text(dir / "no_end_header.ply", with("end_header", "end"));
+  expect_error_naming(dir / "no_end_header.ply", "'end' is not a header keyword");
+  write_text(dir / "huge_count.ply",
+             with("element vertex " + std::to_string(box.num_vertices()), "element vertex 4000000000"));
+  expect_error_naming(dir / "huge_count.ply", "declares 4000000000 entries");
+  write_text(dir / "good.ply", good);
+  EXPECT_EQ(load_mesh(dir / "good.ply").mesh.num_triangles(), box.num_triangles());
+  try {
+    load_mesh_from_memory(with("end_header", "end"), "ply", "in_memory.ply");
+    FAIL() << "expected MeshError";
+  } catch (const MeshError& e) {
+    EXPECT_NE(std::string(e.what()).find("in_memory.ply': PLY header line"), std::string::npos) << e.what();
+  }
+}
+
 TEST(MeshLoader, ZeroTrianglesIsAnErrorNamingThePath) {
   const TempDir dir("empty");
   // Vertices but no faces (assimp refuses it), and a binary STL that declares zero triangles.
