@@ -6,8 +6,9 @@
 #   bash bench/run_fuzz.sh                    # every target, 1e6 executions each
 #   FUZZ_RUNS=100000 bash bench/run_fuzz.sh   # shorter
 #   bash bench/run_fuzz.sh curve tool_toml    # some targets
-# FUZZ_BUILD_DIR (build-fuzz), FUZZ_JOBS (build jobs, default all CPUs), FUZZ_RESTARTS (after a finding libFuzzer
-# stops; the run restarts up to this many times with the rest of the executions, default 3).
+# FUZZ_BUILD_DIR (build-fuzz), FUZZ_NO_BUILD=1 (run what is built), FUZZ_BUILD_ONLY=1, FUZZ_JOBS (build jobs, default all CPUs), FUZZ_RESTARTS (after a finding libFuzzer
+# stops; the run restarts up to this many times with the rest of the executions, default 3), FUZZ_MAX_TIME (seconds
+# per target, a cap on top of FUZZ_RUNS: the table then shows the executions done; default 0, no cap).
 # Findings land in build-fuzz/fuzz-work/TARGET/artifacts/ (crash-*, timeout-*, leak-*, oom-*); reproduce one with
 # build-fuzz/tests/fuzz/fuzz_TARGET FILE, and once fixed commit it under tests/fuzz/regressions/TARGET/ so the
 # default suite replays it (ctest -R fuzz_replay). The corpus libFuzzer grows stays in build-fuzz/fuzz-work/.
@@ -18,6 +19,7 @@ dir=${FUZZ_BUILD_DIR:-build-fuzz}
 runs=${FUZZ_RUNS:-1000000}
 jobs=${FUZZ_JOBS:-$(nproc)}
 restarts=${FUZZ_RESTARTS:-3}
+max_time=${FUZZ_MAX_TIME:-0}
 all=(mesh_stl mesh_obj mesh_ply mesh_gltf tool_toml design_toml stalk_toml sweep_toml design_table curve manifest)
 targets=("${all[@]}")
 [ $# -gt 0 ] && targets=("$@")
@@ -27,12 +29,14 @@ command -v clang++ > /dev/null || { echo "run_fuzz: clang++ not found (apt-get i
 san="-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined"
 launcher=()
 command -v ccache > /dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
-cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -gline-tables-only" \
-  -DCMAKE_CXX_COMPILER=clang++ "${launcher[@]}" -DCMAKE_CXX_FLAGS="$san" \
-  -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" -DSTALKLAB_FUZZ=ON -DSTALKLAB_BUILD_TESTS=OFF \
-  > "$dir.configure.log" 2>&1 || { cat "$dir.configure.log"; exit 1; }
-rm -f "$dir.configure.log"
-cmake --build "$dir" -j "$jobs" --target "${targets[@]/#/fuzz_}"
+if [ "${FUZZ_NO_BUILD:-0}" != 1 ]; then
+  cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -gline-tables-only" \
+    -DCMAKE_CXX_COMPILER=clang++ "${launcher[@]}" -DCMAKE_CXX_FLAGS="$san" \
+    -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" -DSTALKLAB_FUZZ=ON -DSTALKLAB_BUILD_TESTS=OFF \
+    > "$dir.configure.log" 2>&1 || { cat "$dir.configure.log"; exit 1; }
+  rm -f "$dir.configure.log"
+  cmake --build "$dir" -j "$jobs" --target "${targets[@]/#/fuzz_}"
+fi
 [ "${FUZZ_BUILD_ONLY:-0}" = 1 ] && exit 0
 
 export ASAN_OPTIONS="detect_leaks=1${ASAN_OPTIONS:+:$ASAN_OPTIONS}"
@@ -42,16 +46,24 @@ rows=()
 status=0
 for t in "${targets[@]}"; do
   work=$dir/fuzz-work/$t
+  rm -rf "$work/artifacts"  # this run's findings only (the grown corpus stays)
   mkdir -p "$work/corpus" "$work/artifacts"
   log=$work/fuzz.log
   : > "$log"
   done_runs=0
   try=0
+  start=$SECONDS
   while [ "$done_runs" -lt "$runs" ] && [ "$try" -le "$restarts" ]; do
     left=$((runs - done_runs))
+    time_arg=()
+    if [ "$max_time" -gt 0 ]; then
+      time_left=$((max_time - (SECONDS - start)))
+      [ "$time_left" -le 0 ] && break
+      time_arg=(-max_total_time="$time_left")
+    fi
     # The first folder collects the inputs libFuzzer finds; the committed seeds and reproducers are read only.
     set +e
-    "$dir/tests/fuzz/fuzz_$t" -runs="$left" -timeout=2 -rss_limit_mb=2048 -print_final_stats=1 \
+    "$dir/tests/fuzz/fuzz_$t" -runs="$left" "${time_arg[@]}" -timeout=2 -rss_limit_mb=2048 -print_final_stats=1 \
       -artifact_prefix="$work/artifacts/" "$work/corpus" "tests/fuzz/corpus/$t" \
       $( [ -d "tests/fuzz/regressions/$t" ] && echo "tests/fuzz/regressions/$t" ) > "$work/last.log" 2>&1
     rc=$?

@@ -54,7 +54,9 @@ int run_rsm(const RsmCliOptions& options, std::ostream& out, std::ostream& err) 
     if (options.json) {
       nlohmann::ordered_json j = surface.to_json();
       j["file"] = file;
-      out << j.dump(2) << "\n";
+      // Column names come from the file as bytes (a Latin-1 export's "°C"): bytes that are not UTF-8 are written
+      // as U+FFFD; dump() threw json's type_error 316 on them, out of run_rsm.
+      out << j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) << "\n";
     } else {
       out << file << "\n";
       print_response_surface(out, surface);
