@@ -30,7 +30,7 @@ using ValidOptions = std::map<std::string, std::set<std::string>>;
 
 std::string num(double v) { return format_number(v); }
 
-constexpr double kMaxSweepRuns = 100000;  // the most runs one sweep file may expand to
+constexpr double kMaxSweepRuns = 10000;  // the most runs one sweep file may expand to (expanding 1e5 took 3 s)
 
 std::string option_of(const std::string& key) {
   std::string o = key;
