@@ -5,6 +5,8 @@
 #   bash scripts/sanitize.sh -L fast         # extra arguments go to ctest (here: only the fast tests)
 #   SANITIZE_JOBS=2 bash scripts/sanitize.sh # parallel build and test jobs (default: all CPUs)
 #   SANITIZE_BUILD_ONLY=1 bash scripts/sanitize.sh
+#   SANITIZE_TARGETS="fuzz_replay_curve test_gap_data" bash scripts/sanitize.sh -R 'fuzz_replay|GapData'
+#                                            # build only these targets (then select their tests with -R)
 # RelWithDebInfo (the project's -O3 plus -g): the engine tests stay affordable and the reports carry lines.
 # docs/fuzzing.md explains what it checks and what it found.
 set -euo pipefail
@@ -18,7 +20,8 @@ cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMP
   -DCMAKE_CXX_FLAGS="$san" -DCMAKE_EXE_LINKER_FLAGS="$san" -DCMAKE_SHARED_LINKER_FLAGS="$san" \
   -DSTALKLAB_BUILD_BENCH=ON -DSTALKLAB_FUZZ=OFF > "$dir.configure.log" 2>&1 || { cat "$dir.configure.log"; exit 1; }
 rm -f "$dir.configure.log"
-cmake --build "$dir" -j "$jobs"
+read -r -a targets <<< "${SANITIZE_TARGETS:-all}"
+cmake --build "$dir" -j "$jobs" --target "${targets[@]}"
 [ "${SANITIZE_BUILD_ONLY:-0}" = 1 ] && exit 0
 
 # halt_on_error: the first report ends the test (and fails it); detect_leaks: LeakSanitizer at exit.
