@@ -23,6 +23,31 @@ option(STALKLAB_WITH_ASSIMP  "Mesh loading through assimp" ON)
 option(STALKLAB_WITH_OSMESA  "Headless rendering through OSMesa" ON)
 option(STALKLAB_BUILD_TESTS  "Build the GoogleTest suite" ON)
 option(STALKLAB_BUILD_BENCH  "Build the benchmarks" ON)
+# The Python module (python/, docs/python.md): pybind11 and the Python headers from Debian (pybind11-dev,
+# python3-dev), numpy at run time; it lands in build/python/stalklab. On by default when they are found.
+if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "the Python the module is built for")
+endif()
+find_package(Python 3 QUIET COMPONENTS Interpreter Development.Module)
+if(Python_FOUND)
+  find_package(pybind11 2.6 CONFIG QUIET)
+endif()
+if(Python_FOUND AND pybind11_FOUND)
+  set(stalklab_python_default ON)
+else()
+  set(stalklab_python_default OFF)
+endif()
+option(STALKLAB_BUILD_PYTHON "Build the Python module (build/python/stalklab)" ${stalklab_python_default})
+if(STALKLAB_BUILD_PYTHON)
+  if(NOT Python_FOUND OR NOT pybind11_FOUND)
+    message(FATAL_ERROR "STALKLAB_BUILD_PYTHON needs pybind11 and the Python headers (apt: pybind11-dev python3-dev; "
+                        "scripts/setup.sh), or -DSTALKLAB_BUILD_PYTHON=OFF")
+  endif()
+  # The module links the project's static libraries: they are compiled position-independent (-fPIC), with
+  # -fno-semantic-interposition so that the compiler inlines and contracts exactly as in a -fPIE executable (the
+  # tool's results stay bit-identical; tests/python checks the module's against the tool's).
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
 
 # ---- dependencies (Debian packages; scripts/setup.sh installs them) ----
 find_package(Eigen3 3.4 CONFIG REQUIRED)
@@ -67,6 +92,9 @@ endif()
 target_compile_options(stalklab_options INTERFACE $<$<CONFIG:Release,RelWithDebInfo>:-O3> ${stalklab_fp_contract} -fno-math-errno -fno-trapping-math)
 target_include_directories(stalklab_options INTERFACE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(stalklab_options INTERFACE STALKLAB_VERSION="${PROJECT_VERSION}")
+if(STALKLAB_BUILD_PYTHON)
+  target_compile_options(stalklab_options INTERFACE -fno-semantic-interposition)
+endif()
 # The portable settings for the second, portable copy of the engine that every build compiles beside the native
 # one (dem/CMakeLists.txt), so that the pinned state hash (tests/dem/test_determinism.cpp) is checked in every
 # build, not only in a -DSTALKLAB_PORTABLE=ON one.
@@ -77,6 +105,9 @@ if(NOT STALKLAB_PORTABLE)
     $<$<CONFIG:Release,RelWithDebInfo>:-O3> -ffp-contract=off -fno-math-errno -fno-trapping-math)
   target_include_directories(stalklab_portable_options INTERFACE ${PROJECT_SOURCE_DIR})
   target_compile_definitions(stalklab_portable_options INTERFACE STALKLAB_PORTABLE STALKLAB_VERSION="${PROJECT_VERSION}")
+  if(STALKLAB_BUILD_PYTHON)
+    target_compile_options(stalklab_portable_options INTERFACE -fno-semantic-interposition)
+  endif()
 endif()
 
 add_subdirectory(config)     # the TOML reader of tool, stalk, design and sweep files
@@ -88,6 +119,9 @@ add_subdirectory(lab)
 add_subdirectory(gap)        # the sim-to-real gap diagnosis (bench data, curve features, statistics)
 add_subdirectory(bench)
 add_subdirectory(apps)
+if(STALKLAB_BUILD_PYTHON)
+  add_subdirectory(python)   # the Python module (build/python/stalklab)
+endif()
 
 if(STALKLAB_BUILD_TESTS)
   enable_testing()

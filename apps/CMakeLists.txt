@@ -10,9 +10,16 @@ add_library(stalklab::cli ALIAS stalklab_cli)
 target_link_libraries(stalklab_cli PUBLIC stalklab::runner stalklab::lab stalklab::effectors stalklab::render stalklab::bench
                       CLI11::CLI11 PRIVATE stalklab::options)
 
-add_executable(stalklab main.cpp cmd_bend.cpp cmd_shear.cpp cmd_bench.cpp protocol_output.cpp cmd_mesh.cpp cmd_crosscheck.cpp
-               frames.cpp cmd_calibrate.cpp cmd_pick.cpp cmd_gap.cpp)
-target_link_libraries(stalklab PRIVATE stalklab::gap stalklab::cli stalklab::runner stalklab::lab stalklab::effectors stalklab::render stalklab::bench stalklab::dem CLI11::CLI11
+# The run commands (bend, shear, pick, compare) and their output: a library so that the Python module (python/)
+# runs the very functions the tool runs.
+add_library(stalklab_commands cmd_bend.cpp cmd_shear.cpp cmd_pick.cpp protocol_output.cpp frames.cpp)
+add_library(stalklab::commands ALIAS stalklab_commands)
+target_link_libraries(stalklab_commands PUBLIC stalklab::runner stalklab::lab stalklab::effectors stalklab::render
+                      stalklab::dem nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX PRIVATE stalklab::options)
+
+add_executable(stalklab main.cpp cmd_bench.cpp cmd_mesh.cpp cmd_crosscheck.cpp cmd_calibrate.cpp cmd_gap.cpp)
+target_link_libraries(stalklab PRIVATE stalklab::commands stalklab::gap stalklab::cli stalklab::runner stalklab::lab
+                      stalklab::effectors stalklab::render stalklab::bench stalklab::dem CLI11::CLI11
                       nlohmann_json::nlohmann_json stalklab::options)
 # The tool sits at build/stalklab.
 set_target_properties(stalklab PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

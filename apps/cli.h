@@ -5,6 +5,8 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <map>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -69,6 +71,10 @@ void add_pick_options(CLI::App* cmd, PickCli& c);
 PickOptions to_pick_options(const PickCli& c);
 
 void add_compare_options(CLI::App* cmd, CompareOptions& o);
+
+// The long option names (without "--") of each of `cmds`, by subcommand name: what a sweep file may set for the
+// protocol it runs (main passes bend, shear and pick).
+std::map<std::string, std::set<std::string>> option_names(const std::vector<const CLI::App*>& cmds);
 
 struct SweepCli {
   std::string file;

@@ -10,7 +10,10 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <charconv>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -26,6 +29,22 @@
 
 namespace stalklab::app {
 
+// A value as the command line would take it back: the shortest text that reads back to the same number.
+template <class T>
+std::string option_text(const T& v) {
+  if constexpr (std::is_same_v<T, bool>) {
+    return v ? "true" : "false";
+  } else if constexpr (std::is_floating_point_v<T>) {
+    char buf[64];
+    const auto r = std::to_chars(buf, buf + sizeof buf, v);
+    return std::string(buf, r.ptr);
+  } else if constexpr (std::is_integral_v<T>) {
+    return std::to_string(v);
+  } else {
+    return std::string(v);
+  }
+}
+
 // How a typed value becomes its field's SI value, and the field's default the value the help shows.
 struct Unit {
   double (*to_si)(double);
@@ -34,6 +53,17 @@ struct Unit {
 inline constexpr Unit kSi{[](double v) { return v; }, [](double v) { return v; }};
 inline constexpr Unit kMillimetres{units::mm, units::to_mm};   // [mm] and [mm/s]
 inline constexpr Unit kDegrees{units::radians, units::degrees};
+
+// The value of an SI field as typed in `unit`: the shortest text whose conversion gives the field back exactly (the
+// typed value itself can be a rounding away: 3.68 mm read back from 3.68e-3 m is 3.6800000000000006).
+inline std::string option_text(double si, Unit unit) {
+  for (int digits = 1; digits <= 17; ++digits) {
+    char buf[40];
+    std::snprintf(buf, sizeof buf, "%.*g", digits, unit.from_si(si));
+    if (unit.to_si(std::strtod(buf, nullptr)) == si) return buf;
+  }
+  return option_text(unit.from_si(si));
+}
 
 template <class Target>
 class FieldOptions {
@@ -44,7 +74,8 @@ class FieldOptions {
                       const std::string& help) {
     auto typed = std::make_shared<double>(unit.from_si(field(defaults)));
     CLI::Option* o = cmd->add_option(name, *typed, help)->capture_default_str();
-    entries_.push_back({o, [typed, field, unit](Target& t) { field(t) = unit.to_si(*typed); }});
+    entries_.push_back({o, [typed, field, unit](Target& t) { field(t) = unit.to_si(*typed); },
+                        [field, unit](const Target& t) { return option_text(field(t), unit); }});
     return o;
   }
 
@@ -54,7 +85,8 @@ class FieldOptions {
                      const std::string& help) {
     auto typed = std::make_shared<T>(field(defaults));
     CLI::Option* o = cmd->add_option(name, *typed, help)->capture_default_str();
-    entries_.push_back({o, [typed, field](Target& t) { field(t) = *typed; }});
+    entries_.push_back({o, [typed, field](Target& t) { field(t) = *typed; },
+                        [field](const Target& t) { return option_text(static_cast<T>(field(t))); }});
     return o;
   }
 
@@ -64,7 +96,8 @@ class FieldOptions {
                       ToField to_field, TextOf text_of, const Target& defaults, const std::string& help) {
     auto typed = std::make_shared<std::string>(text_of(field(defaults)));
     CLI::Option* o = cmd->add_option(name, *typed, help)->capture_default_str()->check(CLI::IsMember(choices));
-    entries_.push_back({o, [typed, field, to_field](Target& t) { field(t) = to_field(*typed); }});
+    entries_.push_back({o, [typed, field, to_field](Target& t) { field(t) = to_field(*typed); },
+                        [field, text_of](const Target& t) { return std::string(text_of(field(t))); }});
     return o;
   }
 
@@ -77,8 +110,18 @@ class FieldOptions {
     entries_.push_back({o, [typed, field, to_si](Target& t) {
                           if constexpr (std::is_floating_point_v<T>) field(t) = to_si(*typed);
                           else field(t) = *typed;
-                        }});
+                        },
+                        {}});
     return o;
+  }
+
+  // Each option's value in `t`, as the command line would give it (in the option's unit): option name ("--x-mm")
+  // and text, in declaration order. Overrides (which have no value of their own) are left out.
+  std::vector<std::pair<std::string, std::string>> texts(const Target& t) const {
+    std::vector<std::pair<std::string, std::string>> out;
+    for (const Entry& e : entries_)
+      if (e.text) out.emplace_back(e.option->get_name(), e.text(t));
+    return out;
   }
 
   void apply_all(Target& t) const {
@@ -99,6 +142,7 @@ class FieldOptions {
   struct Entry {
     CLI::Option* option = nullptr;
     std::function<void(Target&)> apply;
+    std::function<std::string(const Target&)> text;  // empty for overrides
   };
   std::vector<Entry> entries_;
 };

@@ -353,6 +353,16 @@ void add_compare_options(CLI::App* cmd, CompareOptions& o) {
   cmd->add_option("--frames", o.frames, "frames per design (0: none)")->capture_default_str()->check(CLI::Range(0, 1000));
 }
 
+std::map<std::string, std::set<std::string>> option_names(const std::vector<const CLI::App*>& cmds) {
+  std::map<std::string, std::set<std::string>> valid;
+  for (const CLI::App* sub : cmds) {
+    std::set<std::string>& names = valid[sub->get_name()];
+    for (const CLI::Option* o : sub->get_options())
+      for (const std::string& n : o->get_lnames()) names.insert(n);
+  }
+  return valid;
+}
+
 void add_sweep_options(CLI::App* cmd, SweepCli& c) {
   cmd->add_option("file", c.file, "sweep file (TOML; see examples/sweeps/)")->required()->check(CLI::ExistingFile);
   cmd->add_option("--out", c.options.out, "output folder (results.csv, summary.md, points/)")->capture_default_str();

@@ -29,14 +29,16 @@ std::string curve_csv(const lab::BendResult& r) {
   return os.str();
 }
 
-lab::BendResult run_one(const lab::BendSpec& spec, const char* label, const lab::StepObserver& on_step = {},
+lab::BendResult run_one(const lab::BendSpec& spec, const char* label, const RunPoll& poll,
+                        const lab::StepObserver& on_step = {},
                         const lab::RunCheckpoints& checkpoints = {}) {
   std::printf("%s (%s rig): probe %.3f m/s (ramped over the first %.2f mm), stroke %.1f mm, mass scaling x%g, "
               "local damping %.2f, bond torque feedback %s\n",
               label, lab::to_string(spec.geometry), spec.probe_speed, spec.effective_ramp() * 1e3, spec.stroke * 1e3, spec.stalk.density_scale,
               spec.local_damping, spec.bond_torque_feedback ? "on" : "off");
   std::fflush(stdout);
-  return lab::run_bend(spec, [&](double f, const lab::BendResult& r) { print_progress(f, r); }, on_step, checkpoints);
+  return lab::run_bend(spec, [&](double f, const lab::BendResult& r) { print_progress(f, r); },
+                       with_poll(on_step, poll), checkpoints);
 }
 
 }  // namespace
@@ -51,7 +53,7 @@ int run_bend_command(const BendOptions& opt) {
   print_stalk(spec.stalk, opt.stalk_source);
   RunFrames frames(opt.out, opt.frames, spec.stroke, "three-point bending");
   const lab::BendResult r =
-      run_one(spec, "three-point bending", frames.observer(), run_checkpoints(out, opt.checkpoint));
+      run_one(spec, "three-point bending", opt.poll, frames.observer(), run_checkpoints(out, opt.checkpoint));
   frames.finish();
   if (r.resumed_from_step >= 0)
     std::printf("continued from the checkpoint at stroke step %lld\n", static_cast<long long>(r.resumed_from_step));
@@ -73,7 +75,7 @@ int run_bend_command(const BendOptions& opt) {
   if (opt.check_rate) {
     lab::BendSpec half = spec;
     half.probe_speed = 0.5 * spec.probe_speed;
-    const lab::BendResult h = run_one(half, "rate check (half speed)");
+    const lab::BendResult h = run_one(half, "rate check (half speed)", opt.poll);
     const double change = (h.f_max - r.f_max) / r.f_max;
     const double f0 = lab::linear_zero_speed_limit(r.f_max, h.f_max);
     const double s0 = lab::linear_zero_speed_limit(r.sigma_c, h.sigma_c);
@@ -92,8 +94,8 @@ int run_bend_command(const BendOptions& opt) {
                              {"wall_s", h.wall_s}};
   }
   if (opt.check_mass_scaling)
-    summary["mass_scaling_check"] =
-        mass_scaling_check(spec, r, [](const lab::BendSpec& s, const char* label) { return run_one(s, label); });
+    summary["mass_scaling_check"] = mass_scaling_check(
+        spec, r, [&opt](const lab::BendSpec& s, const char* label) { return run_one(s, label, opt.poll); });
   summary["version"] = STALKLAB_VERSION;
   summary["stalk_parameters"] = opt.stalk_source;
   char title[200];

@@ -111,6 +111,13 @@ int run_pick_command(const PickOptions& opt) {
       rec->capture(snap);
     };
   }
+  if (opt.poll) {
+    obs.step = [frames = std::move(obs.step), poll = opt.poll](const dem::Simulation& sim,
+                                                             const lab::PickingStepInfo& info, bool last) {
+      if (frames) frames(sim, info, last);
+      poll();
+    };
+  }
   std::fflush(stdout);
   const lab::PickingResult r = lab::run_picking(spec, obs);
   std::fprintf(stderr, "\n");
@@ -219,6 +226,8 @@ int run_compare_command(const CompareOptions& opt) {
   std::fflush(stdout);
   PoolOptions po;
   po.jobs = opt.jobs;
+  po.executable = opt.executable;
+  po.poll = opt.poll;
   po.on_done = [&](std::size_t i, const PoolOutcome& o) {
     if (o.cached) std::printf("  %s: already done in %s, reused\n", rows[i].design.c_str(), rows[i].folder.string().c_str());
   };

@@ -25,7 +25,8 @@ std::string curve_csv(const lab::ShearResult& r) {
   return os.str();
 }
 
-lab::ShearResult run_one(const lab::ShearSpec& spec, const char* label, const lab::StepObserver& on_step = {},
+lab::ShearResult run_one(const lab::ShearSpec& spec, const char* label, const RunPoll& poll,
+                         const lab::StepObserver& on_step = {},
                          const lab::RunCheckpoints& checkpoints = {}) {
   std::printf("%s: blade %.3f m/s (ramped over the first %.2f mm), stroke %.1f mm, wedge %.0f deg, thickness "
               "%.2f mm, mass scaling x%g, local damping %.2f, bond torque feedback %s\n",
@@ -40,7 +41,7 @@ lab::ShearResult run_one(const lab::ShearSpec& spec, const char* label, const la
     const char* cut = r.severed ? "  SEVERED" : "";
     print_stroke_progress(f, travel, force, r.broken_bonds, r.wall_s, cut);
   };
-  obs.step = on_step;
+  obs.step = with_poll(on_step, poll);
   return lab::run_shear(spec, obs, checkpoints);
 }
 
@@ -55,7 +56,8 @@ int run_shear_command(const ShearOptions& opt) {
   const lab::ShearSpec& spec = opt.spec;
   print_stalk(spec.stalk, opt.stalk_source);
   RunFrames frames(opt.out, opt.frames, spec.stroke, "shear test");
-  const lab::ShearResult r = run_one(spec, "shear test", frames.observer(), run_checkpoints(out, opt.checkpoint));
+  const lab::ShearResult r =
+      run_one(spec, "shear test", opt.poll, frames.observer(), run_checkpoints(out, opt.checkpoint));
   frames.finish();
   if (r.resumed_from_step >= 0)
     std::printf("continued from the checkpoint at stroke step %lld\n", static_cast<long long>(r.resumed_from_step));
@@ -76,7 +78,7 @@ int run_shear_command(const ShearOptions& opt) {
   if (opt.check_rate) {
     lab::ShearSpec half = spec;
     half.blade_speed = 0.5 * spec.blade_speed;
-    const lab::ShearResult h = run_one(half, "rate check (half speed)");
+    const lab::ShearResult h = run_one(half, "rate check (half speed)", opt.poll);
     const double change = (h.f_max - r.f_max) / r.f_max;
     std::printf("rate check: F_max %.3f N at %.3f m/s vs %.3f N at %.3f m/s: change %+.2f %%\n", h.f_max,
                 half.blade_speed, r.f_max, spec.blade_speed, 100.0 * change);
@@ -90,8 +92,8 @@ int run_shear_command(const ShearOptions& opt) {
                              {"wall_s", h.wall_s}};
   }
   if (opt.check_mass_scaling)
-    summary["mass_scaling_check"] =
-        mass_scaling_check(spec, r, [](const lab::ShearSpec& s, const char* label) { return run_one(s, label); });
+    summary["mass_scaling_check"] = mass_scaling_check(
+        spec, r, [&opt](const lab::ShearSpec& s, const char* label) { return run_one(s, label, opt.poll); });
   summary["version"] = STALKLAB_VERSION;
   summary["stalk_parameters"] = opt.stalk_source;
   char title[200];

@@ -1,6 +1,8 @@
 // The subcommands of `stalklab`. main.cpp parses argv (CLI11 lives there only) into these option structs.
 #pragma once
 
+#include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -22,6 +24,12 @@ struct CheckpointOptions {
   std::vector<std::string> args;          // the run's options as given (`--name=value`), for OUT/options.json
 };
 
+// A hook of programs that embed the commands (the Python module, python/): called from a run's per-step observer
+// (bend, shear, pick) or while a pool of runs waits (compare, sweep); it may throw to stop the run, and the
+// exception leaves the command. It only reads the clock and looks for a request to stop: results are bit-identical
+// with and without it. Empty (the command line): never called.
+using RunPoll = std::function<void()>;
+
 struct BendOptions {
   lab::BendSpec spec;
   std::string out = "out/bend";
@@ -31,6 +39,7 @@ struct BendOptions {
   int threads = 0;
   FrameOptions frames;
   CheckpointOptions checkpoint;
+  RunPoll poll;                           // not an option (see RunPoll)
 };
 int run_bend_command(const BendOptions& opt);
 
@@ -43,6 +52,7 @@ struct ShearOptions {
   int threads = 0;
   FrameOptions frames;
   CheckpointOptions checkpoint;
+  RunPoll poll;
 };
 int run_shear_command(const ShearOptions& opt);
 
@@ -54,6 +64,7 @@ struct PickOptions {
   bool quick = false;                     // a coarse stalk preview (kQuickParticleRadius)
   lab::DesignOverrides overrides;
   FrameOptions frames;
+  RunPoll poll;
 };
 inline constexpr double kQuickParticleRadius = 0.35e-3;  // [m] `--quick` stalks
 int run_pick_command(const PickOptions& opt);
@@ -65,6 +76,8 @@ struct CompareOptions {
   int jobs = 2;
   bool quick = false;
   int frames = 4;                         // frames per design (0: none)
+  std::filesystem::path executable;       // the stalklab that runs each design; empty: this program
+  RunPoll poll;                           // not an option (see RunPoll)
 };
 int run_compare_command(const CompareOptions& opt);
 

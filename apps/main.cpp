@@ -148,12 +148,7 @@ int main(int argc, char** argv) {
     if (cmd_compare->parsed()) return app::run_compare_command(compare);
     if (cmd_sweep->parsed()) {
       // A sweep file may set any option of the protocol it runs: the valid names are those subcommands'.
-      std::map<std::string, std::set<std::string>> valid;
-      for (auto* sub : {cmd_bend, cmd_shear, cmd_pick}) {
-        std::set<std::string>& names = valid[sub->get_name()];
-        for (const CLI::Option* o : sub->get_options())
-          for (const std::string& n : o->get_lnames()) names.insert(n);
-      }
+      const auto valid = app::option_names({cmd_bend, cmd_shear, cmd_pick});
       const app::SweepReport rep = app::run_sweep(app::load_sweep_toml(sweep.file, valid), sweep.options);
       return rep.failed == 0 ? 0 : 4;
     }

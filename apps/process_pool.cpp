@@ -1,9 +1,11 @@
 #include "apps/process_pool.h"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -11,6 +13,7 @@
 #include <map>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 
 #include "apps/output.h"
 
@@ -48,6 +51,24 @@ std::string log_tail(const fs::path& log, int lines) {
   for (std::size_t i = all.size() > static_cast<std::size_t>(lines) ? all.size() - lines : 0; i < all.size(); ++i)
     out += "    | " + all[i] + "\n";
   return out;
+}
+
+void sleep_polling(double seconds, const std::function<void()>& poll) {
+  if (!poll) {
+    std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
+    return;
+  }
+  using clock = std::chrono::steady_clock;
+  const clock::time_point end = clock::now() + std::chrono::duration_cast<clock::duration>(
+                                                   std::chrono::duration<double>(seconds));
+  const auto slice = std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>(kPollInterval));
+  for (;;) {
+    const clock::time_point now = clock::now();
+    if (now >= end) return;
+    const clock::duration left = end - now;
+    std::this_thread::sleep_for(std::min(left, slice));
+    poll();
+  }
 }
 
 namespace {
@@ -107,13 +128,35 @@ std::vector<PoolOutcome> run_pool(const std::vector<PoolJob>& jobs, const PoolOp
   std::map<pid_t, Running> running;
   std::size_t next = 0, finished = 0;
   const auto t0 = clock::now();
+  // With a poll hook: each running child looked at in turn (no waitpid(-1): a program embedding the pool may have
+  // children of its own), the hook called about every kPollInterval; when it throws, the children are stopped.
+  auto wait_polling = [&running](int& status, const std::function<void()>& poll) -> pid_t {
+    auto last_poll = clock::now();
+    for (;;) {
+      for (const auto& [pid, r] : running) {
+        const pid_t got = waitpid(pid, &status, WNOHANG);
+        if (got == pid) return got;
+        if (got < 0 && errno != EINTR) return got;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      if (std::chrono::duration<double>(clock::now() - last_poll).count() < kPollInterval) continue;
+      last_poll = clock::now();
+      try {
+        poll();
+      } catch (...) {
+        for (const auto& [pid, r] : running) kill(pid, SIGTERM);
+        for (const auto& [pid, r] : running) waitpid(pid, nullptr, 0);
+        throw;
+      }
+    }
+  };
   while (finished < todo.size()) {
     while (next < todo.size() && static_cast<int>(running.size()) < options.jobs) {
       const std::size_t i = todo[next++];
       running[spawn(exe, jobs[i])] = {i, clock::now()};
     }
     int status = 0;
-    const pid_t pid = waitpid(-1, &status, 0);
+    const pid_t pid = options.poll ? wait_polling(status, options.poll) : waitpid(-1, &status, 0);
     if (pid < 0) {
       if (errno == EINTR) continue;
       throw std::runtime_error(std::string("waitpid failed: ") + std::strerror(errno));

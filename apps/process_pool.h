@@ -35,7 +35,16 @@ struct PoolOptions {
   bool quiet = false;                 // no progress lines (they go to stderr)
   // Called in the parent as each job ends (index into the job list).
   std::function<void(std::size_t, const PoolOutcome&)> on_done;
+  // Called in the parent about every kPollInterval while jobs run (apps/commands.h RunPoll); when it throws, the
+  // running children are sent SIGTERM and reaped, and the exception leaves run_pool. The Slurm engine calls it
+  // while it waits (the submitted job then runs on, as when the command is stopped). Empty: never called.
+  std::function<void()> poll;
 };
+
+inline constexpr double kPollInterval = 0.2;  // [s]
+
+// Sleeps `seconds`, calling `poll` (when set) about every kPollInterval meanwhile.
+void sleep_polling(double seconds, const std::function<void()>& poll);
 
 // The running executable: /proc/self/exe (the same program even if its file has been rebuilt meanwhile).
 std::filesystem::path self_executable();

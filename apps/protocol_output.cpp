@@ -56,11 +56,25 @@ void print_peaks(const lab::FilteredPeak& filtered, const std::string& filter, d
               filtered.force, filter.c_str(), raw_force, raw_travel * 1e3);
 }
 
+std::string mass_scaling_check_refusal(bool asked, const dem::StalkSpec& stalk) {
+  if (!asked || stalk.fine_mass_scaling > 0.0) return "";
+  return "--check-mass-scaling needs a fine zone with mass scaling (--fine-mass-scaling > 0, or [fine_zone] "
+         "mass_scaling in the stalk file)";
+}
+
 bool refuse_mass_scaling_check(bool asked, const dem::StalkSpec& stalk) {
-  if (!asked || stalk.fine_mass_scaling > 0.0) return false;
-  std::fprintf(stderr, "stalklab: error: --check-mass-scaling needs a fine zone with mass scaling "
-                       "(--fine-mass-scaling > 0, or [fine_zone] mass_scaling in the stalk file)\n");
+  const std::string why = mass_scaling_check_refusal(asked, stalk);
+  if (why.empty()) return false;
+  std::fprintf(stderr, "stalklab: error: %s\n", why.c_str());
   return true;
+}
+
+lab::StepObserver with_poll(lab::StepObserver on_step, const RunPoll& poll) {
+  if (!poll) return on_step;
+  return [on_step = std::move(on_step), poll](const dem::Simulation& sim, double t, double travel, bool last) {
+    if (on_step) on_step(sim, t, travel, last);
+    poll();
+  };
 }
 
 nlohmann::json mass_scaling_check(double scaling, double f_max, long long steps, double wall_s, double half_f_max,

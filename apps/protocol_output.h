@@ -29,6 +29,10 @@ void print_run_stats(double dt, const dem::TimeStepReport& time_step, long long 
                      double kinetic_to_work_max);
 // The "peaks:" line: the filtered peak with its filter, the raw one with its travel.
 void print_peaks(const lab::FilteredPeak& filtered, const std::string& filter, double raw_force, double raw_travel);
+// `on_step` followed by the embedding program's hook (apps/commands.h RunPoll); `on_step` alone without one.
+lab::StepObserver with_poll(lab::StepObserver on_step, const RunPoll& poll);
+// Why --check-mass-scaling cannot run on this stalk (no fine zone with mass scaling); empty when it can.
+std::string mass_scaling_check_refusal(bool asked, const dem::StalkSpec& stalk);
 // Runs a protocol command; a run that goes unstable (dem::InstabilityError) reports it: the message on stderr,
 // OUT/summary.json with "status": "unstable", the message, step, time and particle and no metric, and exit code
 // kExitUnstable, which calibrate, validate, sweep and compare record as a failed run.

@@ -140,12 +140,13 @@ std::string count_states(const std::map<int, std::string>& states, std::size_t t
 
 // Waits until no task of an earlier submission of this sweep may still run (the poller of that submission was
 // stopped; its job ran on). Returns at once when none is queued or running.
-void wait_for_earlier_job(const fs::path& slurm_dir, const SlurmOptions& opt, bool quiet) {
+void wait_for_earlier_job(const fs::path& slurm_dir, const SlurmOptions& opt, bool quiet,
+                          const std::function<void()>& poll) {
   if (!file_exists(record_path(slurm_dir))) return;
   const JobRecord before = read_record(slurm_dir);
   std::string last;
   for (bool first = true;; first = false) {
-    if (!first) std::this_thread::sleep_for(std::chrono::duration<double>(opt.poll_s));
+    if (!first) sleep_polling(opt.poll_s, poll);
     bool ok = false;
     const auto states = task_states(before.job_id, before.tasks.size(), ok);
     if (!ok) {
@@ -349,7 +350,8 @@ std::vector<PoolOutcome> run_pool_slurm(const std::vector<PoolJob>& jobs, const 
                                         const SlurmOptions& opt, const fs::path& slurm_dir) {
   if (!(opt.poll_s > 0.0)) throw std::invalid_argument("poll interval: must be > 0 s");
   std::vector<PoolOutcome> out(jobs.size());
-  wait_for_earlier_job(slurm_dir, opt, pool.quiet);  // its runs then count as finished before, or still to do
+  // the earlier job's runs then count as finished before, or still to do
+  wait_for_earlier_job(slurm_dir, opt, pool.quiet, pool.poll);
   const std::vector<std::size_t> todo = not_done(jobs, &out, pool);
   if (todo.empty()) return out;
   ensure_directory(slurm_dir);
@@ -392,7 +394,7 @@ std::vector<PoolOutcome> run_pool_slurm(const std::vector<PoolJob>& jobs, const 
   auto last_ok = clock::now();
   double wait_s = std::min(opt.poll_s, 0.5);  // the first look comes soon: short runs end within a second
   while (reported < n_tasks) {
-    std::this_thread::sleep_for(std::chrono::duration<double>(wait_s));
+    sleep_polling(wait_s, pool.poll);
     wait_s = opt.poll_s;
     bool ok = false;
     const std::map<int, std::string> states = task_states(job_id, n_tasks, ok);

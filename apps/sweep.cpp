@@ -277,6 +277,7 @@ SweepReport run_sweep(const SweepSpec& spec, const SweepOptions& opt) {
   po.jobs = opt.jobs;
   po.executable = opt.executable;
   po.quiet = opt.quiet;
+  po.poll = opt.poll;
   po.on_done = [&](std::size_t i, const PoolOutcome& o) {
     const SweepPoint& p = points[i];
     std::ostringstream row;

@@ -34,6 +34,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <set>
 #include <string>
@@ -85,6 +86,7 @@ struct SweepOptions {
   std::string engine = "local";                          // local | slurm
   bool dry_run = false;                                  // print what would run (slurm: the script), run nothing
   SlurmOptions slurm;
+  std::function<void()> poll;                            // not an option: PoolOptions::poll (apps/commands.h RunPoll)
 };
 
 struct SweepReport {

@@ -8,7 +8,8 @@ set -euo pipefail
 pkgs=(build-essential cmake ninja-build pkg-config
       libeigen3-dev libbullet-dev libassimp-dev libosmesa6-dev libpng-dev
       nlohmann-json3-dev libtomlplusplus-dev libcli11-dev libgtest-dev libbenchmark-dev
-      libboost-dev libnlopt-cxx-dev gnuplot-nox python3-numpy)
+      libboost-dev libnlopt-cxx-dev gnuplot-nox python3-numpy
+      pybind11-dev python3-dev)
 [ "${WITH_PEERS:-0}" = 1 ] && pkgs+=(yade lammps openmpi-bin)
 [ "${WITH_VIDEO:-0}" = 1 ] && pkgs+=(ffmpeg)
 # The Slurm engine's test (tests/apps/test_slurm_cluster.cpp) starts a one-node cluster from these

@@ -28,3 +28,12 @@ add_subdirectory(render)
 
 add_test(NAME cli_smoke COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_smoke.sh $<TARGET_FILE:stalklab>)
 set_tests_properties(cli_smoke PROPERTIES LABELS fast)
+
+# The Python module against the tool (tests/python/test_stalklab.py: plain unittest, tiny stalks, < 1 min).
+if(STALKLAB_BUILD_PYTHON)
+  add_test(NAME python COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python/test_stalklab.py)
+  set(python_test_env PYTHONPATH=${CMAKE_BINARY_DIR}/python STALKLAB_EXECUTABLE=$<TARGET_FILE:stalklab>
+                      OMP_WAIT_POLICY=passive)
+  set_tests_properties(python PROPERTIES LABELS python WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} TIMEOUT 300
+                       ENVIRONMENT "${python_test_env}")
+endif()
