@@ -34,6 +34,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <set>
 #include <string>
@@ -90,6 +91,7 @@ struct SweepOptions {
   bool dry_run = false;                                  // print what would run (slurm: the script), run nothing
   RunAcceptance accept;                                  // runs marked quasi_static: false are failed unless accepted
   SlurmOptions slurm;
+  std::function<void()> poll;                            // not an option: PoolOptions::poll (apps/commands.h RunPoll)
 };
 
 struct SweepReport {
