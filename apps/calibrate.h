@@ -3,9 +3,11 @@
 #pragma once
 
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "apps/run_engine.h"
 #include "dem/stalk_builder.h"
 #include "lab/bend_test.h"
 #include "lab/calibration.h"
@@ -22,15 +24,17 @@ struct RunProtocolSettings {
   bool bending_zero_speed = false;
 };
 
-// Runs each request as `stalklab bend|shear --out RUNS/<test>_s<seed>_<key> --threads 1 ...`, `jobs` at a time;
-// finished runs (their summary.json exists) are reused.
+// Runs each batch of requests as `stalklab bend|shear --out RUNS/<test>_s<seed>_<key> --threads 1 ...` through
+// `engine` (apps/run_engine.h: -j processes here, or one Slurm job array per batch); finished runs (their
+// summary.json exists) are reused, and runs with a checkpoint continue from it.
 lab::Executor make_process_executor(const std::filesystem::path& runs_dir, const dem::StalkSpec& stalk,
-                                    const RunProtocolSettings& settings, int jobs);
+                                    const RunProtocolSettings& settings, std::shared_ptr<RunExecutor> engine);
 
 struct CalibrateOptions {
   std::string what = "all";              // bending | shear | all
   std::string out = "out/calibration";
-  int jobs = 2;
+  // engine, -j, --dry-run, checkpoints, Slurm's options: each stage's batch of runs is one job array on Slurm
+  EngineOptions run;
   std::vector<bool> feedback = {true};   // torque-feedback settings to calibrate (one bond set each)
   int bending_centre = 3;                // centre runs of the Box–Behnken design (each its own packing seed)
   int shear_centre = 2;                  // centre runs of the 3x3 shear design
@@ -52,7 +56,7 @@ int run_calibrate_command(const CalibrateOptions& opt);
 
 struct ValidateOptions {
   std::string out = "out/validate";
-  int jobs = 2;
+  EngineOptions run;                     // the local engine: -j, checkpoints
   int seeds = 3;                         // packing seeds 1..N
   bool torque_feedback = true;
   std::string stalk_file;                // empty: the default stalk

@@ -68,6 +68,9 @@ struct PickCli {
 void add_pick_options(CLI::App* cmd, PickCli& c);
 PickOptions to_pick_options(const PickCli& c);
 
+// -j, --engine, --dry-run, --checkpoint-every-s and Slurm's options of sweep, compare and calibrate
+// (apps/run_engine.h).
+void add_engine_options(CLI::App* cmd, EngineOptions& e);
 void add_compare_options(CLI::App* cmd, CompareOptions& o);
 
 struct SweepCli {

@@ -343,26 +343,19 @@ PickOptions to_pick_options(const PickCli& c) {
   return o;
 }
 
-// ---- compare, sweep ----
-void add_compare_options(CLI::App* cmd, CompareOptions& o) {
-  cmd->add_option("designs", o.designs, "design files (TOML)")->check(CLI::ExistingFile);
-  cmd->add_option("--out", o.out, "report folder (results.csv, report.md, plots, designs/)")->capture_default_str();
-  cmd->add_option("-j,--jobs", o.jobs, "designs at a time (one thread each)")->capture_default_str()
+// ---- compare, sweep (and calibrate: the engine options) ----
+void add_engine_options(CLI::App* cmd, EngineOptions& e) {
+  cmd->add_option("-j,--jobs", e.jobs, "local engine: runs at a time (one thread each)")->capture_default_str()
       ->check(CLI::Range(1, 256));
-  cmd->add_flag("--quick", o.quick, "coarse-stalk preview (a few minutes on 2 cores)");
-  cmd->add_option("--frames", o.frames, "frames per design (0: none)")->capture_default_str()->check(CLI::Range(0, 1000));
-}
-
-void add_sweep_options(CLI::App* cmd, SweepCli& c) {
-  cmd->add_option("file", c.file, "sweep file (TOML; see examples/sweeps/)")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--out", c.options.out, "output folder (results.csv, summary.md, points/)")->capture_default_str();
-  cmd->add_option("-j,--jobs", c.options.jobs, "runs at a time (one thread each)")->capture_default_str()
-      ->check(CLI::Range(1, 256));
-  SlurmOptions& s = c.options.slurm;
-  cmd->add_option("--engine", c.options.engine, "where the runs execute: local (-j at a time) | slurm (an sbatch job "
-                  "array; see docs/slurm.md)")->capture_default_str()->check(CLI::IsMember({"local", "slurm"}));
-  cmd->add_flag("--dry-run", c.options.dry_run, "print what would run and run nothing (slurm: the job array script "
+  cmd->add_option("--engine", e.engine, "where the runs execute: local (-j at a time) | slurm (sbatch job arrays; "
+                  "see docs/slurm.md)")->capture_default_str()->check(CLI::IsMember({"local", "slurm"}));
+  cmd->add_flag("--dry-run", e.dry_run, "print what would run next and run nothing (slurm: the job array script "
                 "and its task lines)");
+  cmd->add_option("--checkpoint-every-s", e.checkpoint_every_s,
+                  "every run that supports it writes a checkpoint this often [s of wall time], and a rerun continues "
+                  "a killed or timed-out run from it (0: no checkpoints)")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  SlurmOptions& s = e.slurm;
   cmd->add_option("--partition", s.partition, "slurm: sbatch --partition");
   cmd->add_option("--time", s.time, "slurm: sbatch --time, per task (e.g. 30:00)");
   cmd->add_option("--mem", s.mem, "slurm: sbatch --mem, per task (e.g. 2G)");
@@ -375,8 +368,24 @@ void add_sweep_options(CLI::App* cmd, SweepCli& c) {
       ->check(CLI::Range(0.1, 3600.0));
 }
 
+void add_compare_options(CLI::App* cmd, CompareOptions& o) {
+  cmd->add_option("designs", o.designs, "design files (TOML)")->check(CLI::ExistingFile);
+  cmd->add_option("--out", o.out, "report folder (results.csv, report.md, plots, designs/)")->capture_default_str();
+  add_engine_options(cmd, o.run);
+  cmd->add_flag("--quick", o.quick, "coarse-stalk preview (a few minutes on 2 cores)");
+  cmd->add_option("--frames", o.frames, "frames per design (0: none; runs with frames write no checkpoints)")
+      ->capture_default_str()->check(CLI::Range(0, 1000));
+}
+
+void add_sweep_options(CLI::App* cmd, SweepCli& c) {
+  cmd->add_option("file", c.file, "sweep file (TOML; see examples/sweeps/)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--out", c.options.out, "output folder (results.csv, summary.md, points/)")->capture_default_str();
+  add_engine_options(cmd, c.options.run);
+}
+
 void add_jobs_options(CLI::App* cmd, JobsOptions& o) {
-  cmd->add_option("dir", o.dir, "a sweep's output folder (holding slurm/job.json)")->required()
+  cmd->add_option("dir", o.dir, "the output folder of a sweep, compare or calibrate run with --engine slurm (holding "
+                  "slurm/job.json)")->required()
       ->check(CLI::ExistingDirectory);
 }
 

@@ -29,8 +29,7 @@ void add_calibrate_options(CLI::App* cmd, CalibrateOptions& o) {
       ->check(CLI::IsMember({"bending", "shear", "all"}));
   cmd->add_option("--out", o.out, "output folder (report.md, calibration.json, designs, plots, runs/)")
       ->capture_default_str();
-  cmd->add_option("-j,--jobs", o.jobs, "simulations at a time (one thread each)")->capture_default_str()
-      ->check(CLI::Range(1, 256));
+  add_engine_options(cmd, o.run);  // each stage's batch of runs is one Slurm job array
   cmd->add_option_function<std::string>(
          "--torque-feedback", [&o](const std::string& v) { o.feedback = feedback_settings(v); },
          "bond torque feedback settings to calibrate: on | off | on,off")
@@ -73,8 +72,11 @@ void add_calibrate_options(CLI::App* cmd, CalibrateOptions& o) {
 
 void add_validate_options(CLI::App* cmd, ValidateOptions& o) {
   cmd->add_option("--out", o.out, "output folder (validate.json, runs/)")->capture_default_str();
-  cmd->add_option("-j,--jobs", o.jobs, "simulations at a time (one thread each)")->capture_default_str()
+  cmd->add_option("-j,--jobs", o.run.jobs, "simulations at a time (one thread each)")->capture_default_str()
       ->check(CLI::Range(1, 256));
+  cmd->add_option("--checkpoint-every-s", o.run.checkpoint_every_s,
+                  "every run writes a checkpoint this often [s of wall time], and a rerun continues a killed run "
+                  "from it (0: none)")->capture_default_str()->check(CLI::NonNegativeNumber);
   cmd->add_option("--seeds", o.seeds, "packing seeds 1..N")->capture_default_str()->check(CLI::Range(1, 100));
   cmd->add_option_function<std::string>(
          "--torque-feedback", [&o](const std::string& v) { o.torque_feedback = v == "on"; }, "on | off")

@@ -67,7 +67,7 @@ std::vector<std::string> run_args(const lab::RunRequest& q, const dem::StalkSpec
 }  // namespace
 
 lab::Executor make_process_executor(const fs::path& runs_dir, const dem::StalkSpec& stalk, const RunProtocolSettings& ps,
-                                    int jobs) {
+                                    std::shared_ptr<RunExecutor> engine) {
   RunProtocolSettings half = ps;
   half.probe_speed *= 0.5;
   return [=](const std::vector<lab::RunRequest>& req) {
@@ -99,9 +99,7 @@ lab::Executor make_process_executor(const fs::path& runs_dir, const dem::StalkSp
       j.label = label;
       if (n >= req.size()) j.label += " (half speed)";
     }
-    PoolOptions po;
-    po.jobs = jobs;
-    const std::vector<PoolOutcome> out = run_pool(pj, po);
+    const std::vector<PoolOutcome> out = engine->run(pj);
     auto read = [&](std::size_t n, lab::RunResponse& r) {  // job n's response
       if (!out[n].ok) {
         r.error = out[n].error;
@@ -485,16 +483,17 @@ struct SettingReport {
 
 // One torque-feedback setting: the workflow with process runs in OUT/runs, its progress, files and report section.
 SettingReport calibrate_and_report(const CalibrateOptions& opt, bool feedback, const lab::StalkParameters& start,
-                                   const fs::path& out, const RunProtocolSettings& ps) {
+                                   const fs::path& out, const RunProtocolSettings& ps,
+                                   const std::shared_ptr<RunExecutor>& engine) {
   const std::string tag = feedback ? "feedback_on" : "feedback_off";
   const fs::path dir = out / tag;
   ensure_directory(dir);
   const dem::StalkSpec stalk = start.for_feedback(feedback);
-  const lab::Executor run = make_process_executor(out / "runs", stalk, ps, opt.jobs);
+  const lab::Executor run = make_process_executor(out / "runs", stalk, ps, engine);
   RunProtocolSettings half = ps;
   half.probe_speed *= 0.5;
   half.blade_speed *= 0.5;
-  const lab::Executor slow = make_process_executor(out / "runs", stalk, half, opt.jobs);
+  const lab::Executor slow = make_process_executor(out / "runs", stalk, half, engine);
   const lab::CalibrationPlan plan = plan_of(opt);
   SettingProgress progress(tag, dir);
   SettingReport r;
@@ -534,8 +533,9 @@ int run_calibrate_command(const CalibrateOptions& opt) {
   }
   if (was_fcc) std::printf("calibrate: the starting stalk is an FCC lattice, which has no packing scatter; calibrating on "
                            "random packings (the written file says packing = \"random\")\n");
-  std::printf("calibrate %s: starting from %s; runs in %s (%d at a time, one thread each; finished runs are reused)\n",
-              opt.what.c_str(), start.source.c_str(), (out / "runs").string().c_str(), opt.jobs);
+  const std::shared_ptr<RunExecutor> engine = make_run_executor(opt.run, out / "slurm", "stalklab-calibrate");
+  std::printf("calibrate %s: starting from %s; runs in %s (%s, one thread each; finished runs are reused)\n",
+              opt.what.c_str(), start.source.c_str(), (out / "runs").string().c_str(), engine->describe().c_str());
   nlohmann::json all;
   all["what"] = opt.what;
   all["start"] = start.source;
@@ -552,7 +552,14 @@ int run_calibrate_command(const CalibrateOptions& opt) {
   bool passed = true;
   std::string verification_text;
   for (bool fb : opt.feedback) {
-    const SettingReport r = calibrate_and_report(opt, fb, start, out, ps);
+    SettingReport r;
+    try {
+      r = calibrate_and_report(opt, fb, start, out, ps, engine);
+    } catch (const DryRunStop&) {
+      std::printf("\ncalibrate --dry-run: the runs above are the next batch to run (the stages before it are "
+                  "finished); the stages after it depend on its results, so nothing more is shown and nothing ran\n");
+      return 0;
+    }
     all[fb ? "feedback_on" : "feedback_off"] = r.result.to_json();
     for (const auto* vp : {&r.result.bending_verification, &r.result.shear_verification}) {
       if (!*vp) continue;
@@ -615,7 +622,8 @@ int run_validate_command(const ValidateOptions& opt) {
                 opt.torque_feedback ? "on" : "off", opt.seeds, (out / "runs").string().c_str());
     std::fflush(stdout);
   }
-  const lab::Executor run = make_process_executor(out / "runs", stalk, ps, opt.jobs);
+  const lab::Executor run = make_process_executor(out / "runs", stalk, ps,
+                                                  make_run_executor(opt.run, out / "slurm", "stalklab-validate"));
   std::vector<lab::RunRequest> req;
   for (CalibTest t : {CalibTest::kBending, CalibTest::kShear})
     for (int s = 1; s <= opt.seeds; ++s) req.push_back({t, stalk.bond, static_cast<std::uint64_t>(s), opt.torque_feedback});

@@ -213,16 +213,19 @@ int run_compare_command(const CompareOptions& opt) {
     row.folder = job.folder;
     rows.push_back(row);
   }
-  std::printf("compare: %zu designs on the default stalk (%s)%s, %d at a time; runs in %s (finished runs are "
+  const std::shared_ptr<RunExecutor> engine = make_run_executor(opt.run, out / "slurm", "stalklab-compare");
+  if (opt.run.dry_run) {
+    std::fputs(engine->plan(jobs).c_str(), stdout);
+    return 0;
+  }
+  std::printf("compare: %zu designs on the default stalk (%s)%s, %s; runs in %s (finished runs are "
               "reused)\n", rows.size(), lab::default_stalk_file().string().c_str(),
-              opt.quick ? ", QUICK preview (coarse stalk)" : "", opt.jobs, (out / "designs").string().c_str());
+              opt.quick ? ", QUICK preview (coarse stalk)" : "", engine->describe().c_str(),
+              (out / "designs").string().c_str());
   std::fflush(stdout);
-  PoolOptions po;
-  po.jobs = opt.jobs;
-  po.on_done = [&](std::size_t i, const PoolOutcome& o) {
+  const std::vector<PoolOutcome> outcomes = engine->run(jobs, [&](std::size_t i, const PoolOutcome& o) {
     if (o.cached) std::printf("  %s: already done in %s, reused\n", rows[i].design.c_str(), rows[i].folder.string().c_str());
-  };
-  const std::vector<PoolOutcome> outcomes = run_pool(jobs, po);
+  });
   std::string stalk_source;
   for (std::size_t i = 0; i < rows.size(); ++i) {
     rows[i].ok = outcomes[i].ok;

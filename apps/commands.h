@@ -6,6 +6,7 @@
 
 #include "bench/contact_bench.h"
 #include "apps/frames.h"
+#include "apps/run_engine.h"
 #include "bench/engine_bench.h"
 #include "lab/bend_test.h"
 #include "lab/crosscheck.h"
@@ -62,7 +63,7 @@ int run_pick_command(const PickOptions& opt);
 struct CompareOptions {
   std::vector<std::string> designs;       // empty: the bundled designs (examples/designs/)
   std::string out = "out/compare";
-  int jobs = 2;
+  EngineOptions run;                      // engine, -j, --dry-run, checkpoints, Slurm's options (apps/run_engine.h)
   bool quick = false;
   int frames = 4;                         // frames per design (0: none)
 };

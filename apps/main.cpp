@@ -65,14 +65,14 @@ int main(int argc, char** argv) {
   auto* cmd_sweep = subcommand(app, sweep, app::add_sweep_options, "sweep",
                                "run a protocol over design parameters (grid, Latin hypercube, stalk variants, packing "
                                "repeats) as parallel processes; resumable");
-  auto* cmd_jobs = app.add_subcommand("jobs", "the Slurm job of a sweep run with --engine slurm");
+  auto* cmd_jobs = app.add_subcommand("jobs", "the Slurm job of a sweep, compare or calibrate run with --engine slurm");
   cmd_jobs->require_subcommand(1);
   app::JobsOptions jobs_status, jobs_cancel;
   auto* cmd_jobs_status = subcommand(*cmd_jobs, jobs_status, app::add_jobs_options, "status",
                                      "each task's Slurm state and whether its runs are finished (from the outputs)");
   auto* cmd_jobs_cancel = subcommand(*cmd_jobs, jobs_cancel, app::add_jobs_cancel_options, "cancel",
-                                     "cancel the job (scancel), or some of its tasks; a rerun of the sweep resubmits "
-                                     "the unfinished runs");
+                                     "cancel the job (scancel), or some of its tasks; a rerun of the same command "
+                                     "resubmits the unfinished runs (those with a checkpoint continue from it)");
   app::CalibrateOptions calibrate;
   auto* cmd_calibrate = subcommand(app, calibrate, app::add_calibrate_options, "calibrate",
                                    "calibrate the bond parameters against the paper's bending strength and shear force "
@@ -131,6 +131,17 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
+
+  // The run commands whose runs sweep, compare, calibrate and validate checkpoint and continue: those that take
+  // --checkpoint-every-s and --resume (apps/run_engine.h); runs of the others restart when killed.
+  std::set<std::string> resumable;
+  for (auto* sub : {cmd_bend, cmd_shear, cmd_pick}) {
+    std::set<std::string> names;
+    for (const CLI::Option* o : sub->get_options())
+      for (const std::string& n : o->get_lnames()) names.insert(n);
+    if (names.count("checkpoint-every-s") && names.count("resume")) resumable.insert(sub->get_name());
+  }
+  for (app::EngineOptions* e : {&sweep.options.run, &compare.run, &calibrate.run, &validate.run}) e->resumable = resumable;
 
   try {
     if (cmd_bend->parsed()) {

@@ -1,6 +1,8 @@
 #include "apps/process_pool.h"
 
 #include <fcntl.h>
+#include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -50,25 +52,44 @@ std::string log_tail(const fs::path& log, int lines) {
   return out;
 }
 
+bool continues_from_checkpoint(const PoolJob& job) {
+  std::error_code ec;
+  return !job.checkpoint_file.empty() && !job.resume_args.empty() && fs::exists(job.checkpoint_file, ec);
+}
+
 namespace {
 
-pid_t spawn(const fs::path& exe, const PoolJob& job) {
+// Starts the job's child; `resume`: with its resume_args, its log appended to.
+pid_t spawn(const fs::path& exe, const PoolJob& job, bool resume) {
   ensure_directory(job.folder);
   const fs::path log = job.folder / "log.txt";
   std::vector<std::string> argv_s;
   // argv[0]: the program's name as ps and the child's messages show it; the image is `exe`
   argv_s.push_back(exe == "/proc/self/exe" ? std::string("stalklab") : exe.string());
-  for (const std::string& a : job.args) argv_s.push_back(a);
+  for (const std::string& a : resume ? job.resume_args : job.args) argv_s.push_back(a);
   std::vector<char*> argv;
   for (std::string& a : argv_s) argv.push_back(a.data());
   argv.push_back(nullptr);
+  std::string banner;
+  if (resume) {
+    banner = "\n--- continued from " + job.checkpoint_file.string() + ":";
+    for (std::size_t k = 1; k < argv_s.size(); ++k) banner += " " + argv_s[k];
+    banner += " ---\n";
+  }
   std::fflush(stdout);
   std::fflush(stderr);
+  const pid_t parent = getpid();
   const pid_t pid = fork();
   if (pid < 0) throw std::runtime_error(std::string("fork failed: ") + std::strerror(errno));
   if (pid == 0) {
-    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    // The run dies with the pool: a sweep killed outright must not leave runs writing into folders that its rerun
+    // starts again (the rerun continues them from their checkpoints instead).
+    prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (getppid() != parent) _exit(137);  // the pool died before the line above
+    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | (resume ? O_APPEND : O_TRUNC), 0644);
     if (fd >= 0) {
+      if (!banner.empty() && write(fd, banner.data(), banner.size()) < 0) {
+      }
       dup2(fd, STDOUT_FILENO);
       dup2(fd, STDERR_FILENO);
       close(fd);
@@ -103,6 +124,7 @@ std::vector<PoolOutcome> run_pool(const std::vector<PoolJob>& jobs, const PoolOp
   struct Running {
     std::size_t index;
     clock::time_point start;
+    bool resumed;
   };
   std::map<pid_t, Running> running;
   std::size_t next = 0, finished = 0;
@@ -110,7 +132,8 @@ std::vector<PoolOutcome> run_pool(const std::vector<PoolJob>& jobs, const PoolOp
   while (finished < todo.size()) {
     while (next < todo.size() && static_cast<int>(running.size()) < options.jobs) {
       const std::size_t i = todo[next++];
-      running[spawn(exe, jobs[i])] = {i, clock::now()};
+      const bool resume = continues_from_checkpoint(jobs[i]);
+      running[spawn(exe, jobs[i], resume)] = {i, clock::now(), resume};
     }
     int status = 0;
     const pid_t pid = waitpid(-1, &status, 0);
@@ -125,6 +148,7 @@ std::vector<PoolOutcome> run_pool(const std::vector<PoolJob>& jobs, const PoolOp
     ++finished;
     PoolOutcome& o = out[r.index];
     o.wall_s = std::chrono::duration<double>(clock::now() - r.start).count();
+    o.resumed = r.resumed;
     o.exit_status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
     std::error_code ec;
     const bool done = fs::exists(jobs[r.index].done_file, ec);
@@ -133,7 +157,9 @@ std::vector<PoolOutcome> run_pool(const std::vector<PoolJob>& jobs, const PoolOp
       std::ostringstream os;
       os << (WIFSIGNALED(status) ? "killed by signal " + std::to_string(WTERMSIG(status))
                                  : "exit status " + std::to_string(o.exit_status))
-         << (done ? "" : ", no " + jobs[r.index].done_file.filename().string()) << "; log "
+         << (done ? "" : ", no " + jobs[r.index].done_file.filename().string())
+         << (!done && continues_from_checkpoint(jobs[r.index]) ? "; a rerun continues it from its checkpoint" : "")
+         << "; log "
          << (jobs[r.index].folder / "log.txt").string() << " ends:\n"
          << log_tail(jobs[r.index].folder / "log.txt", 6);
       o.error = os.str();
@@ -141,8 +167,9 @@ std::vector<PoolOutcome> run_pool(const std::vector<PoolJob>& jobs, const PoolOp
     if (!options.quiet) {
       const double el = std::chrono::duration<double>(clock::now() - t0).count();
       const double left = el / static_cast<double>(finished) * static_cast<double>(todo.size() - finished);
-      std::fprintf(stderr, "  [%zu/%zu] %s %s in %s   (%s elapsed, about %s left)\n", finished, todo.size(),
-                  jobs[r.index].label.c_str(), o.ok ? "done" : "FAILED", format_duration(o.wall_s).c_str(),
+      std::fprintf(stderr, "  [%zu/%zu] %s %s%s in %s   (%s elapsed, about %s left)\n", finished, todo.size(),
+                  jobs[r.index].label.c_str(), o.ok ? "done" : "FAILED",
+                  r.resumed ? " (continued from its checkpoint)" : "", format_duration(o.wall_s).c_str(),
                   format_duration(el).c_str(), format_duration(left).c_str());
       std::fflush(stderr);
     }

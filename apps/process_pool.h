@@ -3,8 +3,11 @@
 // Each job is a command line of this executable and a folder. A job is done when its `done_file` exists (the
 // child writes it atomically as its last output, e.g. a protocol's summary.json), so a pool that is
 // interrupted (Ctrl-C, a killed machine) and started again skips the finished jobs and reruns only the others.
-// A child's stdout and stderr go to FOLDER/log.txt; a child that fails (non-zero exit, a signal, no done file)
-// is reported with its exit status and the end of its log, and does not stop the other jobs.
+// A job that writes checkpoints (`checkpoint_file`, apps/run_engine.h) and finds one there when it starts runs
+// `resume_args` instead of `args`: it continues where the killed run stopped. A child's stdout and stderr go to
+// FOLDER/log.txt (appended to when it continues); a child that fails (non-zero exit, a signal, no done file) is
+// reported with its exit status and the end of its log, and does not stop the other jobs. Children die with the
+// pool (PR_SET_PDEATHSIG): a pool killed with SIGKILL leaves no run behind that a rerun would meet in its folder.
 #pragma once
 
 #include <filesystem>
@@ -19,11 +22,19 @@ struct PoolJob {
   std::vector<std::string> args;      // arguments after the executable name
   std::filesystem::path folder;       // created; holds log.txt
   std::filesystem::path done_file;    // exists once the job has finished
+  // A run that writes checkpoints: when this file exists as the job starts (and done_file does not), the job runs
+  // `resume_args` (e.g. `bend --resume FOLDER --threads 1`) instead of `args`. Empty: the job always starts afresh.
+  std::filesystem::path checkpoint_file;
+  std::vector<std::string> resume_args;
 };
+
+// Whether `job` starts now as a continuation: it has a checkpoint file and it exists.
+bool continues_from_checkpoint(const PoolJob& job);
 
 struct PoolOutcome {
   bool ok = false;
   bool cached = false;                // done before this pool started
+  bool resumed = false;               // started from its checkpoint (local engine; Slurm tasks decide themselves)
   int exit_status = 0;                // exit code, or 128 + signal
   double wall_s = 0.0;
   std::string error;                  // when !ok: what happened and the log's last lines

@@ -90,12 +90,14 @@ void write_run_outputs(const std::filesystem::path& out, const std::string& curv
                        const std::string& title, const std::string& xlabel) {
   write_file_atomic(out / "curve.csv", curve_csv);
   write_file_atomic(out / "breaks.csv", breaks_csv(breaks));
-  write_file_atomic(out / "summary.json", summary.dump(2) + "\n");
   std::string why;
   const bool plotted = run_gnuplot("set datafile separator ','\nset title '" + title + "'\nset xlabel '" + xlabel +
                                        "'\nset ylabel 'force [N]'\nset grid\nplot '" + (out / "curve.csv").string() +
                                        "' every ::1 using ($1*1e3):2 with lines lw 2 title 'StalkLab'\n",
                                    out / "curve.png", why);
+  // Last: summary.json marks the run as finished (sweep, compare and calibrate reuse a run that has one), so every
+  // other output is on the disk before it.
+  write_file_atomic(out / "summary.json", summary.dump(2) + "\n");
   std::printf("wrote %s (curve.csv, breaks.csv, summary.json%s)\n", out.string().c_str(), plotted ? ", curve.png" : "");
   if (!plotted) std::printf("no plot: %s\n", why.c_str());
 }

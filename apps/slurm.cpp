@@ -93,7 +93,7 @@ void write_record(const fs::path& slurm_dir, const JobRecord& r) {
 JobRecord read_record(const fs::path& slurm_dir) {
   const fs::path p = record_path(slurm_dir);
   std::ifstream in(p);
-  if (!in) throw std::runtime_error(p.string() + ": no Slurm job recorded here (was the sweep run with --engine slurm?)");
+  if (!in) throw std::runtime_error(p.string() + ": no Slurm job recorded here (was the sweep, compare or calibration run with --engine slurm?)");
   JobRecord r;
   try {
     const nlohmann::json j = nlohmann::json::parse(in);
@@ -138,7 +138,7 @@ std::string count_states(const std::map<int, std::string>& states, std::size_t t
   return out;
 }
 
-// Waits until no task of an earlier submission of this sweep may still run (the poller of that submission was
+// Waits until no task of an earlier submission into this folder may still run (the poller of that submission was
 // stopped; its job ran on). Returns at once when none is queued or running.
 void wait_for_earlier_job(const fs::path& slurm_dir, const SlurmOptions& opt, bool quiet) {
   if (!file_exists(record_path(slurm_dir))) return;
@@ -150,14 +150,14 @@ void wait_for_earlier_job(const fs::path& slurm_dir, const SlurmOptions& opt, bo
     const auto states = task_states(before.job_id, before.tasks.size(), ok);
     if (!ok) {
       if (first) throw std::runtime_error("squeue failed: cannot tell whether the earlier job " + before.job_id +
-                                          " of this sweep (" + record_path(slurm_dir).string() + ") still runs");
+                                          " recorded in " + record_path(slurm_dir).string() + " still runs");
       continue;
     }
     if (std::none_of(states.begin(), states.end(), [](const auto& st) { return slurm_state_active(st.second); }))
       return;
     const std::string counts = count_states(states, before.tasks.size());
     if (!quiet && counts != last) {
-      std::fprintf(stderr, "  slurm: the earlier job %s of this sweep is still queued or running (%s): waiting for "
+      std::fprintf(stderr, "  slurm: the earlier job %s in this folder is still queued or running (%s): waiting for "
                            "it before submitting the runs it leaves unfinished\n", before.job_id.c_str(),
                    counts.c_str());
       std::fflush(stderr);
@@ -172,7 +172,7 @@ struct Submission {
   std::string script, lines;
 };
 
-// The program the tasks run. This one is copied into the sweep's folder (which the nodes share) when the job is
+// The program the tasks run. This one is copied into the output folder (which the nodes share) when the job is
 // submitted, as the local engine runs /proc/self/exe: a rebuild while the job waits in the queue changes no run.
 fs::path task_executable(const PoolOptions& pool, const fs::path& slurm_dir, bool copy) {
   if (!pool.executable.empty()) return fs::absolute(pool.executable);
@@ -232,15 +232,21 @@ std::string shell_quote(const std::string& s) {
 }
 
 std::string slurm_task_line(const PoolJob& job, const fs::path& executable) {
+  const bool resumable = !job.checkpoint_file.empty() && !job.resume_args.empty();
   std::string line = shell_quote(job.folder.string());
-  for (const std::string& a : {job.done_file.string(), executable.string()}) {
+  auto add = [&line](const std::string& a) {
     line += ' ';
     line += shell_quote(a);
+  };
+  add(job.done_file.string());
+  add(resumable ? job.checkpoint_file.string() : std::string());
+  line += ' ' + std::to_string(resumable ? job.resume_args.size() + 1 : 0);
+  if (resumable) {
+    add(executable.string());
+    for (const std::string& a : job.resume_args) add(a);
   }
-  for (const std::string& a : job.args) {
-    line += ' ';
-    line += shell_quote(a);
-  }
+  add(executable.string());
+  for (const std::string& a : job.args) add(a);
   return line;
 }
 
@@ -250,7 +256,7 @@ std::string slurm_array_script(const SlurmOptions& o, int tasks, const fs::path&
   std::ostringstream s;
   s << "#!/bin/bash\n"
     << "# " << tasks << " tasks of " << o.runs_per_task << " run(s) each, written by stalklab " STALKLAB_VERSION
-    << " (stalklab sweep --engine slurm)\n"
+    << " (--engine slurm)\n"
     << "#SBATCH --job-name=" << o.job_name << "\n"
     << "#SBATCH --array=0-" << tasks - 1 << "\n"
     << "#SBATCH --output=" << (slurm_dir / "task_%A_%a.out").string() << "\n"
@@ -263,8 +269,10 @@ std::string slurm_array_script(const SlurmOptions& o, int tasks, const fs::path&
   if (!o.account.empty()) s << "#SBATCH --account=" << o.account << "\n";
   for (const std::string& a : o.sbatch_args) s << "#SBATCH " << a << "\n";
   if (!o.stalk_file.empty()) s << "export STALKLAB_STALK=" << shell_quote(o.stalk_file.string()) << "\n";
-  // Each line of the tasks file: folder, done file, command line. A run whose done file exists (finished by an
-  // earlier task) is skipped; one run's failure does not stop the next of the chunk; the task fails if any did.
+  // Each line of the tasks file: folder, done file, checkpoint file ('' for a run without checkpoints), the number
+  // of words of the resume command, the resume command, the command. A run whose done file exists (finished by an
+  // earlier task) is skipped; one whose checkpoint exists continues from it (its log appended to); one run's
+  // failure does not stop the next of the chunk; the task fails if any did.
   s << "set -u\n"
     << "tasks=" << shell_quote(tasks_file.string()) << "\n"
     << "per_task=" << o.runs_per_task << "\n"
@@ -274,11 +282,19 @@ std::string slurm_array_script(const SlurmOptions& o, int tasks, const fs::path&
     << "  line=$(sed -n \"${n}p\" \"$tasks\")\n"
     << "  [ -n \"$line\" ] || continue\n"
     << "  eval \"set -- $line\"\n"
-    << "  folder=$1; done_file=$2; shift 2\n"
+    << "  folder=$1; done_file=$2; checkpoint=$3; resume_words=$4; shift 4\n"
     << "  if [ -e \"$done_file\" ]; then echo \"run $n: finished before\"; continue; fi\n"
     << "  mkdir -p \"$folder\"\n"
-    << "  echo \"run $n on $(hostname): $*\"\n"
-    << "  \"$@\" > \"$folder/log.txt\" 2>&1 < /dev/null\n"
+    << "  if [ -n \"$checkpoint\" ] && [ -e \"$checkpoint\" ] && [ \"$resume_words\" -gt 0 ]; then\n"
+    << "    set -- \"${@:1:$resume_words}\"\n"
+    << "    echo \"run $n on $(hostname): continuing from $checkpoint: $*\"\n"
+    << "    echo \"--- continued from $checkpoint: $* ---\" >> \"$folder/log.txt\"\n"
+    << "    \"$@\" >> \"$folder/log.txt\" 2>&1 < /dev/null\n"
+    << "  else\n"
+    << "    shift \"$resume_words\"\n"
+    << "    echo \"run $n on $(hostname): $*\"\n"
+    << "    \"$@\" > \"$folder/log.txt\" 2>&1 < /dev/null\n"
+    << "  fi\n"
     << "  code=$?\n"
     << "  echo \"run $n: exit status $code\"\n"
     << "  [ \"$code\" -eq 0 ] || status=$code\n"
@@ -429,6 +445,7 @@ std::vector<PoolOutcome> run_pool_slurm(const std::vector<PoolJob>& jobs, const 
                     ", no " +
                     jobs[i].done_file.filename().string() + "; task output " +
                     (slurm_dir / ("task_" + task + ".out")).string() +
+                    (continues_from_checkpoint(jobs[i]) ? "; a rerun continues it from its checkpoint" : "") +
                     (file_exists(log) ? "; log " + log.string() + " ends:\n" + log_tail(log, 6) : " (the run did not start)");
         }
         ++runs_ended;
@@ -491,7 +508,8 @@ int run_jobs_cancel(const JobsOptions& o) {
   }
   std::string what;
   for (std::size_t k = 1; k < argv.size(); ++k) what += " " + argv[k];
-  std::printf("cancelled%s; a rerun of the sweep resubmits the runs left unfinished\n", what.c_str());
+  std::printf("cancelled%s; a rerun of the same command resubmits the runs left unfinished (those with a checkpoint "
+              "continue from it)\n", what.c_str());
   return 0;
 }
 

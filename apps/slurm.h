@@ -1,11 +1,14 @@
-// The Slurm engine of `stalklab sweep --engine slurm`, and `stalklab jobs status|cancel DIR`.
+// The Slurm engine of `stalklab sweep|compare|calibrate --engine slurm` (apps/run_engine.h), and
+// `stalklab jobs status|cancel DIR`.
 //
 // The runs are the process pool's jobs (apps/process_pool.h), with the same command lines and folders; only the
 // execution differs. The jobs that are not done yet (no done file) become one sbatch job array, one task per run
 // or per chunk of `runs_per_task` short runs:
 //
-//   DIR/slurm/tasks.txt    one line per run, shell-quoted: its folder, its done file, then its command line;
-//                          task i runs lines i * runs_per_task + 1 ... (a run finished meanwhile is skipped)
+//   DIR/slurm/tasks.txt    one line per run, shell-quoted: its folder, its done file, its checkpoint file ('' when
+//                          it writes none), the length of its resume command, the resume command, then its command
+//                          line; task i runs lines i * runs_per_task + 1 ... (a run finished meanwhile is skipped,
+//                          one whose checkpoint exists runs the resume command: it continues where it stopped)
 //   DIR/slurm/sbatch.sh    the array script (`#SBATCH --array=0-N`, the pass-through options); a task writes its
 //                          run's output to FOLDER/log.txt, as a local run does, and its own lines to
 //                          DIR/slurm/task_<job>_<index>.out
@@ -17,7 +20,7 @@
 // longer lists, where accounting is on) and prints a line when the counts change. A task that ends leaves its
 // runs finished (done file present) or failed (absent: cancelled, failed, timed out, out of memory, or a node
 // lost; the task's state and the end of the run's log are the error). Cancelled and failed tasks leave no record
-// of their own, so a rerun of the sweep finds them from the outputs and resubmits only those runs (after waiting
+// of their own, so a rerun of the command finds them from the outputs and resubmits only those runs (after waiting
 // for the earlier job if it is still queued or running, e.g. because the command that submitted it was stopped).
 #pragma once
 
@@ -46,7 +49,8 @@ struct SlurmOptions {
 std::string slurm_array_script(const SlurmOptions& options, int tasks, const std::filesystem::path& tasks_file,
                                const std::filesystem::path& slurm_dir, const std::filesystem::path& work_dir);
 
-// One tasks.txt line: folder, done file, executable, arguments, each shell-quoted.
+// One tasks.txt line: folder, done file, checkpoint file, resume command length (a number), resume command
+// (executable, resume_args), then executable and arguments, each shell-quoted.
 std::string slurm_task_line(const PoolJob& job, const std::filesystem::path& executable);
 
 // `s` quoted for a POSIX shell (single quotes).
@@ -74,7 +78,7 @@ std::string slurm_dry_run(const std::vector<PoolJob>& jobs, const PoolOptions& p
 // `stalklab jobs status DIR`: the recorded job's tasks with their Slurm state and whether each run is finished
 // (from the outputs). `stalklab jobs cancel DIR [--task N ...]`: scancel the job, or some of its tasks.
 struct JobsOptions {
-  std::string dir;                            // a sweep's output folder (holding slurm/job.json)
+  std::string dir;                            // a sweep's, compare's or calibration's output folder (slurm/job.json)
   std::vector<int> tasks;                     // cancel: these array indices only (empty: the whole job)
 };
 int run_jobs_status(const JobsOptions& options);

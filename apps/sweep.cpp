@@ -51,8 +51,9 @@ void check_option(const Reader& r, const std::string& key, const std::string& pr
   const auto it = valid.find(protocol);
   if (it == valid.end()) return;
   const std::string opt = option_of(key);
-  static const std::set<std::string> reserved = {"out", "threads", "seed"};
-  if (reserved.count(opt)) r.fail(key, "'" + opt + "' is set by the sweep itself (out, threads, seed)");
+  static const std::set<std::string> reserved = {"out", "threads", "seed", "checkpoint-every-s", "resume"};
+  if (reserved.count(opt))
+    r.fail(key, "'" + opt + "' is set by the sweep itself (out, threads, seed, checkpoint-every-s, resume)");
   if (it->second.count(opt)) return;
   std::string list;
   for (const std::string& v : it->second)
@@ -273,11 +274,7 @@ SweepReport run_sweep(const SweepSpec& spec, const SweepOptions& opt) {
       if (!r.empty()) text += r;
     write_file_atomic(rep.results_csv, text);
   };
-  PoolOptions po;
-  po.jobs = opt.jobs;
-  po.executable = opt.executable;
-  po.quiet = opt.quiet;
-  po.on_done = [&](std::size_t i, const PoolOutcome& o) {
+  const auto on_done = [&](std::size_t i, const PoolOutcome& o) {
     const SweepPoint& p = points[i];
     std::ostringstream row;
     row << p.index << ',' << csv_cell(p.variant) << ',' << p.seed;
@@ -317,31 +314,24 @@ SweepReport run_sweep(const SweepSpec& spec, const SweepOptions& opt) {
     if (o.cached) ++rep.reused;
     if (ok[i]) ++rep.finished;
     else ++rep.failed;
-    write_csv();
+    if (!o.cached) write_csv();  // the reused runs' rows are written with the first new one (or at the end)
   };
-  const bool slurm = opt.engine == "slurm";
-  if (!slurm && opt.engine != "local") throw std::invalid_argument("engine '" + opt.engine + "' (valid: local, slurm)");
-  if (opt.dry_run) {
-    if (slurm) std::fputs(slurm_dry_run(jobs, po, opt.slurm, out / "slurm").c_str(), stdout);
-    for (const PoolJob& j : jobs) {
-      if (slurm || fs::exists(j.done_file)) continue;
-      std::string line = "stalklab";
-      for (const std::string& a : j.args) line += " " + shell_quote(a);
-      std::printf("%s\n", line.c_str());
-    }
+  const std::shared_ptr<RunExecutor> engine = make_run_executor(opt.run, out / "slurm", "stalklab-sweep");
+  if (opt.run.dry_run) {
+    std::fputs(engine->plan(jobs).c_str(), stdout);
     return rep;
   }
-  if (!opt.quiet) {
-    const std::string how = slurm ? std::string("as a Slurm job array") : std::to_string(opt.jobs) + " at a time";
+  if (!opt.run.quiet) {
     std::printf("sweep %s: %s, %zu runs (%d repeats), %s; results in %s\n",
                 spec.name.empty() ? spec.source.c_str() : spec.name.c_str(), spec.protocol.c_str(), points.size(),
-                spec.repeats, how.c_str(), rep.results_csv.string().c_str());
+                spec.repeats, engine->describe().c_str(), rep.results_csv.string().c_str());
     std::fflush(stdout);
   }
   ensure_directory(out / "points");
+  // A rerun keeps the results.csv it finds until it has rows to add: a sweep killed meanwhile leaves every row it had.
+  if (!fs::exists(rep.results_csv)) write_csv();
+  engine->run(jobs, on_done);
   write_csv();
-  if (slurm) run_pool_slurm(jobs, po, opt.slurm, out / "slurm");
-  else run_pool(jobs, po);
 
   // summary: best run per metric (numbers: lowest mean over repeats; true/false: most often true), main effects
   std::ostringstream md;
@@ -409,7 +399,7 @@ SweepReport run_sweep(const SweepSpec& spec, const SweepOptions& opt) {
     }
   }
   write_file_atomic(rep.summary_md, md.str());
-  if (!opt.quiet) {
+  if (!opt.run.quiet) {
     std::printf("sweep: %d of %d runs finished (%d reused from before), %d failed; wrote %s and %s\n", rep.finished,
                 rep.runs, rep.reused, rep.failed, rep.results_csv.string().c_str(), rep.summary_md.string().c_str());
   }

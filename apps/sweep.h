@@ -25,12 +25,13 @@
 //   thick = { diameter_mm = 4.4 }
 //
 // Each point x repeat is one run: `stalklab PROTOCOL --out OUT/points/<key> --threads 1 --seed S --opt value ...`;
-// its folder holds the run's own outputs. OUT/results.csv has one row per finished run (inputs, seed, metrics,
-// status, error, software version, wall time), rewritten atomically as runs finish; an interrupted sweep started
-// again skips the finished runs (their summary.json exists) and reruns only the others, so no row is lost or
-// doubled; a run that fails is a row with status "failed" and its error, and does not stop the others.
-// OUT/summary.md: the best run per metric and the main effects of each grid parameter. The runs execute here
-// (`--engine local`) or as a Slurm job array (`--engine slurm`, OUT/slurm/; docs/slurm.md).
+// its folder holds the run's own outputs (and, while it runs, its checkpoint: a rerun continues it from there).
+// OUT/results.csv has one row per finished run (inputs, seed, metrics, status, error, software version, wall
+// time), rewritten atomically as runs finish; an interrupted sweep started again skips the finished runs (their
+// summary.json exists) and reruns or continues only the others, so no row is lost or doubled; a run that fails is
+// a row with status "failed" and its error, and does not stop the others. OUT/summary.md: the best run per metric
+// and the main effects of each grid parameter. The runs execute here (`--engine local`) or as a Slurm job array
+// (`--engine slurm`, OUT/slurm/; docs/slurm.md).
 #pragma once
 
 #include <filesystem>
@@ -39,7 +40,7 @@
 #include <string>
 #include <vector>
 
-#include "apps/slurm.h"
+#include "apps/run_engine.h"
 
 namespace stalklab::app {
 
@@ -74,17 +75,12 @@ struct SweepPoint {
 // All runs of a sweep, in a stable order (grid x LHS x variants x repeats).
 std::vector<SweepPoint> expand_sweep(const SweepSpec& spec);
 
-// Engines: "local" runs `jobs` processes at a time on this machine (apps/process_pool.h); "slurm" submits the
-// unfinished runs as one sbatch job array and waits for it (apps/slurm.h). Both run the same command lines into
-// the same folders, and the same results.csv and summary.md come out.
+// Engines (apps/run_engine.h): "local" runs `jobs` processes at a time on this machine, "slurm" submits the
+// unfinished runs as one sbatch job array and waits for it. Both run the same command lines into the same folders
+// (a run with a checkpoint in its folder continues from it), and the same results.csv and summary.md come out.
 struct SweepOptions {
   std::string out = "out/sweep";
-  int jobs = 2;                                          // local engine: runs at a time
-  std::filesystem::path executable;                      // empty: this program
-  bool quiet = false;
-  std::string engine = "local";                          // local | slurm
-  bool dry_run = false;                                  // print what would run (slurm: the script), run nothing
-  SlurmOptions slurm;
+  EngineOptions run;                                     // engine, -j, --dry-run, checkpoints, Slurm's options
 };
 
 struct SweepReport {

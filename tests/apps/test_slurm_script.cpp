@@ -113,6 +113,33 @@ TEST(SlurmScript, ChunksOfShortRunsSkipFinishedRunsAndCarryOnAfterAFailure) {
   EXPECT_NE(read_text(root / "sbatch.sh.1.out").find("finished before"), std::string::npos);
 }
 
+// A run whose folder holds a checkpoint when its task starts runs its resume command, its log appended to; the
+// same line without the checkpoint runs the command itself.
+TEST(SlurmScript, ATaskContinuesARunWhoseFolderHoldsACheckpoint) {
+  const fs::path root = fresh_dir("slurm_resume");
+  std::vector<PoolJob> jobs = {sh_job(root, "a", "echo fresh"), sh_job(root, "b", "echo fresh")};
+  for (PoolJob& j : jobs) {
+    j.checkpoint_file = j.folder / "checkpoint" / "checkpoint.bin";
+    j.resume_args = {"-c", "echo \"resumed it's\" && echo '{}' > '" + j.done_file.string() + "'"};
+  }
+  std::string lines;
+  for (const PoolJob& j : jobs) lines += slurm_task_line(j, "/bin/sh") + "\n";
+  std::ofstream(root / "tasks.txt") << lines;
+  std::ofstream(root / "sbatch.sh") << slurm_array_script(SlurmOptions{}, 2, root / "tasks.txt", root, root);
+  fs::create_directories(jobs[1].folder / "checkpoint");
+  std::ofstream(jobs[1].checkpoint_file) << "state";
+  std::ofstream(jobs[1].folder / "log.txt") << "killed run\n";
+  EXPECT_EQ(run_task(root / "sbatch.sh", 0), 0);
+  EXPECT_EQ(run_task(root / "sbatch.sh", 1), 0);
+  EXPECT_TRUE(fs::exists(jobs[0].done_file));
+  EXPECT_TRUE(fs::exists(jobs[1].done_file));
+  EXPECT_EQ(read_text(jobs[0].folder / "log.txt"), "fresh\n");
+  const std::string log = read_text(jobs[1].folder / "log.txt");
+  EXPECT_EQ(log.rfind("killed run\n--- continued from " + jobs[1].checkpoint_file.string(), 0), 0u) << log;
+  EXPECT_NE(log.find("resumed it's\n"), std::string::npos) << log;
+  EXPECT_NE(read_text(root / "sbatch.sh.1.out").find("continuing from"), std::string::npos);
+}
+
 TEST(SlurmScript, DryRunListsOnlyTheUnfinishedRuns) {
   const fs::path root = fresh_dir("slurm_dry");
   std::vector<PoolJob> jobs = {sh_job(root, "a", "true"), sh_job(root, "b", "true")};

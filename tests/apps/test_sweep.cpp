@@ -104,6 +104,8 @@ TEST(Sweep, MalformedFilesAreRejectedWithFileAndKey) {
   expect_error("[lhs]\npoints = 4\nwedge_deg = [40, 10]\n", "bad.toml:lhs.wedge_deg: low must be below high");
   expect_error("[lhs]\nwedge_deg = [10, 40]\n", "bad.toml:lhs.points: missing");
   expect_error("[fixed]\nseed = 3\n", "bad.toml:fixed.seed: 'seed' is set by the sweep itself");
+  expect_error("[fixed]\ncheckpoint_every_s = 3\n", "bad.toml:fixed.checkpoint_every_s: 'checkpoint-every-s' is set by the "
+               "sweep itself");
   expect_error("[fixed]\nwedge_deg = 3\n[grid]\nwedge_deg = [1, 2]\n", "bad.toml:grid.wedge_deg: is set in more than one table");
   expect_error("[grid\n", "bad.toml:1:");
 }
@@ -116,8 +118,8 @@ TEST(Sweep, ResumeSkipsFinishedRunsAndRecoversFromAKilledRunWithoutLosingOrDoubl
                                        "[grid]\nwedge_deg = [20, 45, 99, 30]\n", "s.toml", kValid);
   SweepOptions o;
   o.out = (dir / "out").string();
-  o.executable = exe;
-  o.quiet = true;
+  o.run.executable = exe;
+  o.run.quiet = true;
   const SweepReport first = run_sweep(s, o);
   EXPECT_EQ(first.runs, 8);
   EXPECT_EQ(first.finished, 5);  // wedge 45 seed 1 was killed, both wedge 99 runs failed

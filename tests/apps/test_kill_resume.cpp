@@ -1,0 +1,273 @@
+// A sweep and a compare on the local engine killed with SIGKILL three times at pseudo-random moments (fixed seed),
+// then run to their end, give the uninterrupted run's results: the same results.csv rows (all but wall_s and the
+// out folder), each exactly once and whole after every kill, and each run's summary.json equal but for its wall
+// time and where it resumed (the state_hash among the rest). The sweep's bends write checkpoints, so some of its
+// runs continue from theirs (resumed_from_step > 0); the compare's pick runs continue where pick takes
+// --checkpoint-every-s and restart otherwise. Every run dies with the killed command (no orphan writes into a
+// folder that the rerun starts again). About 40 s on a busy 2-core machine, 19 s of CPU (tiny coarse stalks).
+#include <gtest/gtest.h>
+
+#include <dirent.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <random>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "tests/apps/test_files.h"
+
+namespace stalklab {
+namespace {
+namespace fs = std::filesystem;
+using clock_type = std::chrono::steady_clock;
+
+const fs::path kSource = STALKLAB_SOURCE_DIR;
+
+// Starts `stalklab ARGS` with its output in `log`; returns its process id.
+pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) {
+      ::dup2(fd, 1);
+      ::dup2(fd, 2);
+    }
+    std::vector<char*> argv = {const_cast<char*>(STALKLAB_EXE)};
+    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    ::execv(STALKLAB_EXE, argv.data());
+    ::_exit(127);
+  }
+  return pid;
+}
+
+// Waits for `pid`; its exit code, or -1 for a signal.
+int wait_for(pid_t pid) {
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+int run(const std::vector<std::string>& args, const fs::path& log) { return wait_for(spawn(args, log)); }
+
+// Whether `pid` has ended (reaped when it has).
+bool ended(pid_t pid, int& code) {
+  int status = 0;
+  if (::waitpid(pid, &status, WNOHANG) != pid) return false;
+  code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return true;
+}
+
+// Processes whose command line names `text` (the runs of a killed command name their folder).
+int processes_naming(const std::string& text) {
+  int n = 0;
+  DIR* d = ::opendir("/proc");
+  if (!d) return 0;
+  for (dirent* e; (e = ::readdir(d));) {
+    if (e->d_name[0] < '1' || e->d_name[0] > '9') continue;
+    std::string cmd = test::read_text(fs::path("/proc") / e->d_name / "cmdline");
+    std::string state = test::read_text(fs::path("/proc") / e->d_name / "stat");
+    const auto close = state.rfind(')');
+    if (close != std::string::npos && close + 2 < state.size() && state[close + 2] == 'Z') continue;  // a zombie
+    for (char& c : cmd)
+      if (c == '\0') c = ' ';
+    if (cmd.find(text) != std::string::npos) ++n;
+  }
+  ::closedir(d);
+  return n;
+}
+
+std::vector<std::string> split_csv_line(const std::string& line) {
+  std::vector<std::string> out(1);
+  bool quoted = false;
+  for (char c : line) {
+    if (c == '"') quoted = !quoted;
+    else if (c == ',' && !quoted) out.emplace_back();
+    else out.back() += c;
+  }
+  return out;
+}
+
+// results.csv as rows of cells (header first). Fails the test for a row with another number of cells than the
+// header, or for a row given twice (`key_cells` leading cells identify a run).
+std::vector<std::vector<std::string>> read_rows(const fs::path& csv, std::size_t key_cells) {
+  std::istringstream in(test::read_text(csv));
+  std::vector<std::vector<std::string>> rows;
+  std::set<std::vector<std::string>> keys;
+  for (std::string line; std::getline(in, line);) {
+    rows.push_back(split_csv_line(line));
+    EXPECT_EQ(rows.back().size(), rows.front().size()) << csv << ": a row of another width: " << line;
+    if (rows.size() == 1) continue;
+    const std::vector<std::string> key(rows.back().begin(), rows.back().begin() + key_cells);
+    EXPECT_TRUE(keys.insert(key).second) << csv << ": a row given twice: " << line;
+  }
+  return rows;
+}
+
+// The rows without the columns that differ between two runs of the same command: wall_s, and the folder's parent.
+std::string comparable(const std::vector<std::vector<std::string>>& rows) {
+  std::string out;
+  if (rows.empty()) return out;
+  const std::vector<std::string>& head = rows.front();
+  for (const auto& r : rows) {
+    for (std::size_t c = 0; c < r.size() && c < head.size(); ++c) {
+      if (head[c] == "wall_s") continue;
+      out += head[c] == "folder" ? fs::path(r[c]).filename().string() : r[c];
+      out += ',';
+    }
+    out += '\n';
+  }
+  return out;
+}
+
+// A run's summary.json without what differs between an interrupted run and an uninterrupted one by design.
+nlohmann::json comparable_summary(const fs::path& folder) {
+  nlohmann::json j = nlohmann::json::parse(test::read_text(folder / "summary.json"));
+  j.erase("wall_s");
+  j.erase("resumed_from_step");
+  return j;
+}
+
+std::vector<fs::path> run_folders(const fs::path& dir) {
+  std::vector<fs::path> out;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.is_directory()) out.push_back(e.path());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+bool any_checkpoint(const fs::path& dir) {
+  std::error_code ec;
+  for (auto it = fs::recursive_directory_iterator(dir, ec); !ec && it != fs::recursive_directory_iterator(); ++it)
+    if (it->path().filename() == "checkpoint.bin") return true;
+  return false;
+}
+
+// Runs `args` (which write into `out`) and kills it with SIGKILL three times: the first kill at a pseudo-random
+// moment after the start, each later one at a pseudo-random moment after its start (and, where `after_checkpoint`,
+// after a checkpoint exists in `runs`, so that a kill falls inside a run that can continue). After each kill the
+// command's runs must be gone and `csv` (where it exists) whole. Returns how many kills hit a running command.
+int kill_three_times(const std::vector<std::string>& args, const fs::path& out, const fs::path& runs,
+                     const fs::path& csv, std::size_t key_cells, bool after_checkpoint, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> delay(0.2, 1.2);
+  int kills = 0;
+  for (int k = 0; k < 3; ++k) {
+    const fs::path log = out.string() + ".kill" + std::to_string(k) + ".log";
+    const pid_t pid = spawn(args, log);
+    const auto start = clock_type::now();
+    int code = 0;
+    bool done = false;
+    if (after_checkpoint && k > 0) {
+      while (!any_checkpoint(runs) && clock_type::now() - start < std::chrono::seconds(60) && !(done = ended(pid, code)))
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    const auto at = clock_type::now() + std::chrono::duration_cast<clock_type::duration>(
+                                            std::chrono::duration<double>(delay(rng)));
+    while (!done && clock_type::now() < at) {
+      done = ended(pid, code);
+      if (!done) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    if (done) {
+      EXPECT_EQ(code, 0) << test::read_text(log);
+      break;  // it finished before this kill: nothing left to interrupt
+    }
+    ::kill(pid, SIGKILL);
+    EXPECT_EQ(wait_for(pid), -1);
+    ++kills;
+    // its runs die with it (PR_SET_PDEATHSIG): give the signal a moment to arrive
+    const auto until = clock_type::now() + std::chrono::seconds(5);
+    while (processes_naming(out.string()) > 0 && clock_type::now() < until)
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    EXPECT_EQ(processes_naming(out.string()), 0) << "a run of the killed command lives on";
+    if (fs::exists(csv)) read_rows(csv, key_cells);  // whole rows, none twice
+  }
+  return kills;
+}
+
+TEST(KillResume, SweepKilledThreeTimesEndsWithTheUninterruptedResults) {
+  const fs::path root = test::fresh_dir("kill_sweep");
+  // four coarse bends of a short stalk (400 particles) that breaks under the probe, about a second each on one core
+  const fs::path file = root / "sweep.toml";
+  std::ofstream(file) << "name = \"kill test\"\nprotocol = \"bend\"\nrepeats = 2\n"
+                         "metrics = [\"F_max_N\", \"broken_bonds\", \"steps\", \"state_hash\"]\n"
+                         "[fixed]\nparticle_radius_mm = 0.35\nlength_mm = 12\nspan_mm = 9\nstroke_mm = 0.6\n"
+                         "bond_radius_mm = 0.315\nsigma_max = 4e6\ntau_max = 1e6\n"
+                         "[grid]\nspeed_mm_per_s = [1000, 1200]\n";
+  const fs::path ref = root / "ref", killed = root / "killed";
+  ASSERT_EQ(run({"sweep", file.string(), "--out", ref.string(), "-j", "2", "--checkpoint-every-s", "0"},
+                root / "ref.log"), 0) << test::read_text(root / "ref.log");
+
+  const std::vector<std::string> args = {"sweep", file.string(), "--out", killed.string(), "-j", "2",
+                                         "--checkpoint-every-s", "0.1"};
+  const int kills = kill_three_times(args, killed, killed / "points", killed / "results.csv", 3, true, 20240611);
+  EXPECT_GE(kills, 1);
+  ASSERT_EQ(run(args, root / "last.log"), 0) << test::read_text(root / "last.log");
+
+  const auto a = read_rows(ref / "results.csv", 3), b = read_rows(killed / "results.csv", 3);
+  EXPECT_EQ(b.size(), 1u + 4u);
+  EXPECT_EQ(comparable(b), comparable(a));
+  int resumed = 0;
+  const std::vector<fs::path> fa = run_folders(ref / "points"), fb = run_folders(killed / "points");
+  ASSERT_EQ(fa.size(), 4u);
+  ASSERT_EQ(fb.size(), 4u);
+  for (std::size_t i = 0; i < fa.size(); ++i) {
+    EXPECT_EQ(fb[i].filename(), fa[i].filename());  // the checkpoint option is not part of a run's key
+    EXPECT_EQ(comparable_summary(fb[i]), comparable_summary(fa[i])) << fb[i];
+    const nlohmann::json s = nlohmann::json::parse(test::read_text(fb[i] / "summary.json"));
+    if (s["resumed_from_step"].is_number_integer() && s["resumed_from_step"].get<long long>() > 0) ++resumed;
+    EXPECT_FALSE(fs::exists(fb[i] / "checkpoint")) << fb[i] << ": a finished run's checkpoint goes";
+  }
+  EXPECT_GE(resumed, 1) << "no run continued from a checkpoint";
+  std::printf("sweep: %d kills, %d of 4 runs continued from a checkpoint\n", kills, resumed);
+  EXPECT_EQ(test::read_text(killed / "summary.md"), test::read_text(ref / "summary.md"));
+  fs::remove_all(root);
+}
+
+TEST(KillResume, CompareKilledThreeTimesEndsWithTheUninterruptedResults) {
+  const fs::path root = test::fresh_dir("kill_compare");
+  // three bundled designs on a very coarse stalk: about a second and a half each
+  std::vector<std::string> designs;
+  for (const fs::path& f : test::coarse_designs(root, {"straight_push", "blunt_push", "sliding_30"}))
+    designs.push_back(f.string());
+  auto compare = [&](const fs::path& out) {
+    std::vector<std::string> a = {"compare"};
+    a.insert(a.end(), designs.begin(), designs.end());
+    a.insert(a.end(), {"--out", out.string(), "-j", "2", "--frames", "0", "--checkpoint-every-s", "0.2"});
+    return a;
+  };
+  const fs::path ref = root / "ref", killed = root / "killed";
+  ASSERT_EQ(run(compare(ref), root / "ref.log"), 0) << test::read_text(root / "ref.log");
+  const int kills = kill_three_times(compare(killed), killed, killed / "designs", killed / "results.csv", 2, false, 7);
+  EXPECT_GE(kills, 1);
+  ASSERT_EQ(run(compare(killed), root / "last.log"), 0) << test::read_text(root / "last.log");
+
+  const auto a = read_rows(ref / "results.csv", 2), b = read_rows(killed / "results.csv", 2);
+  EXPECT_EQ(b.size(), 1u + 3u);
+  EXPECT_EQ(comparable(b), comparable(a));
+  const std::vector<fs::path> fa = run_folders(ref / "designs"), fb = run_folders(killed / "designs");
+  ASSERT_EQ(fa.size(), 3u);
+  ASSERT_EQ(fb.size(), 3u);
+  for (std::size_t i = 0; i < fa.size(); ++i) {
+    EXPECT_EQ(fb[i].filename(), fa[i].filename());
+    EXPECT_EQ(comparable_summary(fb[i]), comparable_summary(fa[i])) << fb[i];
+  }
+  std::printf("compare: %d kills\n", kills);
+  fs::remove_all(root);
+}
+
+}  // namespace
+}  // namespace stalklab
