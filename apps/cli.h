@@ -70,11 +70,17 @@ struct PickCli {
 void add_pick_options(CLI::App* cmd, PickCli& c);
 PickOptions to_pick_options(const PickCli& c);
 
+// -j, --engine, --dry-run, --checkpoint-every-s and Slurm's options of sweep, compare and calibrate
+// (apps/run_engine.h).
+void add_engine_options(CLI::App* cmd, EngineOptions& e);
 void add_compare_options(CLI::App* cmd, CompareOptions& o);
 
 // The long option names (without "--") of each of `cmds`, by subcommand name: what a sweep file may set for the
 // protocol it runs (main passes bend, shear and pick).
 std::map<std::string, std::set<std::string>> option_names(const std::vector<const CLI::App*>& cmds);
+// Of `cmds`, those that take --checkpoint-every-s and --resume: the run commands whose runs sweep, compare,
+// calibrate and validate checkpoint and continue (EngineOptions::resumable); runs of the others restart when killed.
+std::set<std::string> resumable_commands(const std::vector<const CLI::App*>& cmds);
 
 struct SweepCli {
   std::string file;

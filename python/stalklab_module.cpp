@@ -163,6 +163,13 @@ auto run_released(bool quiet, Run&& run) {
   return run();
 }
 
+// The run commands whose runs a sweep or compare checkpoints and continues (as main.cpp: those with
+// --checkpoint-every-s and --resume).
+std::set<std::string> resumable_commands() {
+  const std::unique_ptr<Command> bend = declare("bend"), shear = declare("shear"), pick = declare("pick");
+  return app::resumable_commands({bend->app.get(), shear->app.get(), pick->app.get()});
+}
+
 void refuse(const std::string& why) {
   if (!why.empty()) throw py::value_error(why);
 }
@@ -198,8 +205,9 @@ py::object run(const std::string& name, const std::vector<std::string>& args, bo
   }
   if (name == "compare") {
     app::CompareOptions o = c->compare;
-    o.executable = executable;
-    o.poll = python_poll();
+    o.run.executable = executable;
+    o.run.poll = python_poll();
+    o.run.resumable = resumable_commands();
     return py::int_(run_released(quiet, [&] { return app::run_compare_command(o); }));
   }
   if (name == "sweep") {
@@ -208,9 +216,10 @@ py::object run(const std::string& name, const std::vector<std::string>& args, bo
     const auto valid = app::option_names({bend->app.get(), shear->app.get(), pick->app.get()});
     const app::SweepSpec spec = app::load_sweep_toml(c->sweep.file, valid);
     app::SweepOptions o = c->sweep.options;
-    o.executable = executable;
-    o.quiet = quiet;
-    o.poll = python_poll();
+    o.run.executable = executable;
+    o.run.quiet = quiet;
+    o.run.poll = python_poll();
+    o.run.resumable = app::resumable_commands({bend->app.get(), shear->app.get(), pick->app.get()});
     const app::SweepReport r = run_released(quiet, [&] { return app::run_sweep(spec, o); });
     py::dict d;
     d["runs"] = r.runs;
