@@ -62,11 +62,12 @@ ShearOptions to_shear_options(const ShearCli& c);  // --resume as for bend
 std::vector<std::string> given_arguments(const CLI::App* cmd, const std::vector<std::string>& skip = {});
 
 struct PickCli {
+  CLI::App* cmd = nullptr;
   PickOptions options;
   FieldOptions<lab::DesignOverrides> overrides;
 };
 void add_pick_options(CLI::App* cmd, PickCli& c);
-PickOptions to_pick_options(const PickCli& c);
+PickOptions to_pick_options(const PickCli& c);  // --resume as for bend
 
 void add_compare_options(CLI::App* cmd, CompareOptions& o);
 

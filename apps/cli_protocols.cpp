@@ -32,7 +32,7 @@ void add_loading_options(CLI::App* cmd, Spec& spec, FieldOptions<Spec>& fields) 
       ->capture_default_str()->check(CLI::Range(0.0, 1e-3));
 }
 
-// --checkpoint-every-s and --resume of bend and shear (lab/checkpoint.h).
+// --checkpoint-every-s and --resume of bend, shear and pick (lab/checkpoint.h).
 void add_checkpoint_options(CLI::App* cmd, CheckpointOptions& c) {
   cmd->add_option("--checkpoint-every-s", c.every_s,
                   "write a checkpoint to OUT/checkpoint this often [s of wall time] (0: none); a killed run continues "
@@ -96,9 +96,11 @@ void refuse_checkpoint_extras(const Options& o) {
     throw std::invalid_argument(std::string("--checkpoint-every-s and --resume cover the run itself, not ") + what +
                                 " (" + instead + ")");
   };
-  if (o.check_rate) refuse("--check-rate", "run the half-speed check as a run of its own, with --speed-mm-per-s");
-  if (o.check_mass_scaling)
-    refuse("--check-mass-scaling", "run the check as a run of its own, with half the --fine-mass-scaling");
+  if constexpr (requires { o.check_rate; }) {
+    if (o.check_rate) refuse("--check-rate", "run the half-speed check as a run of its own, with --speed-mm-per-s");
+    if (o.check_mass_scaling)
+      refuse("--check-mass-scaling", "run the check as a run of its own, with half the --fine-mass-scaling");
+  }
   if (o.frames.enabled()) refuse("--frames / --frame-every-mm", "frames are written by uninterrupted runs only");
 }
 
@@ -335,10 +337,24 @@ void add_pick_options(CLI::App* cmd, PickCli& c) {
   f.override_value<std::uint64_t>(cmd, "--weibull-seed", kSi.to_si, STALKLAB_FIELD(weibull_seed),
                                   "seed of the bond-strength scatter");
   add_frame_options(cmd, o.frames);
+  add_checkpoint_options(cmd, o.checkpoint);
+  c.cmd = cmd;
 }
 
 PickOptions to_pick_options(const PickCli& c) {
+  if (!c.options.checkpoint.resume.empty()) {
+    PickOptions o = resumed_options(c, "pick", add_pick_options, to_pick_options);
+    refuse_checkpoint_extras(o);
+    return o;
+  }
   PickOptions o = c.options;
+  o.checkpoint.args = given_arguments(c.cmd);
+  // The positional design file is kept as --design (options.json holds named options only).
+  if (!o.design.empty() &&
+      std::none_of(o.checkpoint.args.begin(), o.checkpoint.args.end(),
+                   [](const std::string& a) { return a.rfind("--design=", 0) == 0; }))
+    o.checkpoint.args.insert(o.checkpoint.args.begin(), "--design=" + o.design);
+  refuse_checkpoint_extras(o);
   c.overrides.apply_given(o.overrides);
   return o;
 }

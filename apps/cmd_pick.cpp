@@ -75,6 +75,7 @@ int run_pick_command(const PickOptions& opt) {
   const lab::PickingSpec& spec = d.spec;
   const fs::path out = opt.out;
   ensure_directory(out);
+  if (prepare_checkpointed_run(out, "pick", opt.checkpoint)) return 0;
   print_design(d);
   const dem::StalkSpec& st = spec.stalk;
   std::printf("stalk: D %.2f mm, L %.2f mm, r %.3f mm %s packing (seed %llu); parameters: %s; bonds k_n %.4g N/m^3, "
@@ -112,8 +113,10 @@ int run_pick_command(const PickOptions& opt) {
     };
   }
   std::fflush(stdout);
-  const lab::PickingResult r = lab::run_picking(spec, obs);
+  const lab::PickingResult r = lab::run_picking(spec, obs, run_checkpoints(out, opt.checkpoint));
   std::fprintf(stderr, "\n");
+  if (r.resumed_from_step >= 0)
+    std::printf("continued from the checkpoint at step %lld\n", static_cast<long long>(r.resumed_from_step));
   if (recorder) std::printf("%s\n", recorder->finish().describe().c_str());
 
   std::printf("stalk built: %s; %d particles held at the vine end, %d bonded to the fruit\n",
@@ -169,6 +172,7 @@ int run_pick_command(const PickOptions& opt) {
           "($2*1e3):8 with lines title 'vine end'\n",
       out / "force_travel.png", why);
   write_file_atomic(out / "summary.json", summary.dump(1) + "\n");  // last: it marks the run as finished
+  remove_checkpoints(out);
   std::printf("wrote %s (summary.json, series.csv%s)\n", out.string().c_str(), plotted ? ", force_travel.png" : "");
   if (!plotted) std::printf("no plot: %s\n", why.c_str());
   return 0;

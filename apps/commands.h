@@ -54,6 +54,7 @@ struct PickOptions {
   bool quick = false;                     // a coarse stalk preview (kQuickParticleRadius)
   lab::DesignOverrides overrides;
   FrameOptions frames;
+  CheckpointOptions checkpoint;
 };
 inline constexpr double kQuickParticleRadius = 0.35e-3;  // [m] `--quick` stalks
 int run_pick_command(const PickOptions& opt);

@@ -9,7 +9,10 @@
 #include <utility>
 
 #include <Eigen/Geometry>
+#include <BulletCollision/CollisionDispatch/btCollisionObjectWrapper.h>
 #include <btBulletDynamicsCommon.h>
+
+#include "dem/state_io.h"
 
 namespace stalklab::effectors {
 namespace {
@@ -23,6 +26,8 @@ constexpr double kMarginFraction = 0.01;
 // A Bullet step is due when the accumulated DEM time reaches substep within this relative rounding allowance
 // (sums of dt drift by a few ulps).
 constexpr double kSubstepRoundoff = 1e-9;
+// Bodies the broadphase has room for: the fruit and its kinematic meshes (gripper pads).
+constexpr int kMaxBulletBodies = 64;
 
 btVector3 to_bt(const Eigen::Vector3d& v) { return btVector3(v.x(), v.y(), v.z()); }
 Eigen::Vector3d to_eigen(const btVector3& v) { return {v.x(), v.y(), v.z()}; }
@@ -204,7 +209,7 @@ struct FruitBody::Impl {
   // Bullet world; destroyed in reverse order (world before solver, broadphase, dispatcher, configuration).
   std::unique_ptr<btDefaultCollisionConfiguration> config;
   std::unique_ptr<btCollisionDispatcher> dispatcher;
-  std::unique_ptr<btDbvtBroadphase> broadphase;
+  std::unique_ptr<btSimpleBroadphase> broadphase;
   std::unique_ptr<btSequentialImpulseConstraintSolver> solver;
   std::unique_ptr<FruitWorld> world;
   std::unique_ptr<EllipsoidShape> shape;
@@ -364,17 +369,22 @@ FruitBody::FruitBody(FruitSpec spec) : impl_(std::make_unique<Impl>()) {
 
   m.config = std::make_unique<btDefaultCollisionConfiguration>();
   m.dispatcher = std::make_unique<btCollisionDispatcher>(m.config.get());
-  m.broadphase = std::make_unique<btDbvtBroadphase>();
+  m.broadphase = std::make_unique<btSimpleBroadphase>(kMaxBulletBodies);
   m.solver = std::make_unique<btSequentialImpulseConstraintSolver>();
   m.world = std::make_unique<FruitWorld>(m.dispatcher.get(), m.broadphase.get(), m.solver.get(),
                                                       m.config.get());
   m.world->setGravity(to_bt(s.gravity));
   // Isotropic friction: without this flag Bullet adds one friction direction per contact point.
   m.world->getSolverInfo().m_solverMode |= SOLVER_USE_2_FRICTION_DIRECTIONS;
-  // Penetration is always removed by split impulses (a positional correction that adds no velocity). Bullet's
-  // default corrects penetrations shallower than 4 cm through the velocity (Baumgarte, erp / h): at h = 10 us a
-  // micrometre of overlap became a bounce of centimetres per second, whatever the restitution.
-  m.world->getSolverInfo().m_splitImpulse = 1;
+  // A rigid contact's penetration is always removed by split impulses (a positional correction that adds no
+  // velocity). Bullet's default corrects penetrations shallower than 4 cm through the velocity (Baumgarte,
+  // erp / h): at h = 10 us a micrometre of overlap became a bounce of centimetres per second, whatever the
+  // restitution. A soft contact (contact_stiffness > 0) must not split: its spring is the penetration term of
+  // the velocity solve (erp = h k / (h k + c), cfm = 1 / (h k + c) per unit step, the implicit spring-damper of
+  // the ODE manual's "Soft constraint and constraint force mixing", btSequentialImpulseConstraintSolver::
+  // setupContactConstraint), and split off into the positional push it gives no force at all: the contact was a
+  // damper c v, and a pad held at a set force crept into the fruit (tests/lab/test_picking.cpp).
+  m.world->getSolverInfo().m_splitImpulse = s.contact_stiffness > 0.0 ? 0 : 1;
   m.world->getSolverInfo().m_splitImpulsePenetrationThreshold = BT_LARGE_FLOAT;
   m.world->setInternalTickCallback(&Impl::pre_tick, &m, /*isPreTick=*/true);
   m.world->set_before_solve(&Impl::exact_contact_points, &m);
@@ -433,6 +443,9 @@ int FruitBody::add_kinematic_mesh(std::shared_ptr<const geometry::TriangleMesh> 
     throw std::invalid_argument("FruitBody::add_kinematic_mesh: motion is empty (pass a function returning a "
                                 "constant MeshMotion for a fixed body)");
   Impl& m = *impl_;
+  if (static_cast<int>(m.meshes.size()) + 1 >= kMaxBulletBodies)
+    throw std::invalid_argument("FruitBody::add_kinematic_mesh: at most " + std::to_string(kMaxBulletBodies - 1) +
+                                " kinematic meshes");
   auto km = std::make_unique<KinematicMesh>();
   km->mesh = std::move(mesh);
   km->motion = std::move(motion);
@@ -527,5 +540,300 @@ const FruitSpec& FruitBody::spec() const { return impl_->spec; }
 double FruitBody::time() const { return impl_->time; }
 double FruitBody::bullet_time() const { return impl_->t_b; }
 std::int64_t FruitBody::bullet_steps() const { return impl_->steps; }
+
+// ---- checkpoint and restart ----
+
+namespace {
+
+// Bump when the layout below changes: a checkpoint of another layout is refused, not misread.
+constexpr std::uint32_t kFruitRecordVersion = 1;
+
+void put(dem::ByteWriter& w, const Eigen::Vector3d& v) {
+  for (int i = 0; i < 3; ++i) w.value(v[i]);
+}
+void put(dem::ByteWriter& w, const Eigen::Matrix3d& m) {
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) w.value(m(i, j));
+}
+void put(dem::ByteWriter& w, const geometry::RigidTransform& x) {
+  put(w, x.rotation);
+  put(w, x.translation);
+}
+void put(dem::ByteWriter& w, const btVector3& v) {
+  for (int i = 0; i < 3; ++i) w.value<double>(v[i]);
+}
+void put(dem::ByteWriter& w, const btTransform& t) {
+  for (int i = 0; i < 3; ++i) put(w, t.getBasis()[i]);
+  put(w, t.getOrigin());
+}
+
+Eigen::Vector3d get_vector(dem::ByteReader& r, const char* what) {
+  Eigen::Vector3d v;
+  for (int i = 0; i < 3; ++i) v[i] = r.value<double>(what);
+  return v;
+}
+Eigen::Matrix3d get_matrix(dem::ByteReader& r, const char* what) {
+  Eigen::Matrix3d m;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) m(i, j) = r.value<double>(what);
+  return m;
+}
+geometry::RigidTransform get_rigid(dem::ByteReader& r, const char* what) {
+  geometry::RigidTransform x;
+  x.rotation = get_matrix(r, what);
+  x.translation = get_vector(r, what);
+  return x;
+}
+btVector3 get_bt_vector(dem::ByteReader& r, const char* what) {
+  const double x = r.value<double>(what), y = r.value<double>(what), z = r.value<double>(what);
+  return btVector3(x, y, z);
+}
+btTransform get_bt_transform(dem::ByteReader& r, const char* what) {
+  btMatrix3x3 b;
+  for (int i = 0; i < 3; ++i) b[i] = get_bt_vector(r, what);
+  const btVector3 o = get_bt_vector(r, what);
+  return btTransform(b, o);
+}
+
+// Every field of a contact point but m_userPersistentData (always null here: no contact callbacks).
+void put(dem::ByteWriter& w, const btManifoldPoint& p) {
+  put(w, p.m_localPointA);
+  put(w, p.m_localPointB);
+  put(w, p.m_positionWorldOnB);
+  put(w, p.m_positionWorldOnA);
+  put(w, p.m_normalWorldOnB);
+  for (const double v : {p.m_distance1, p.m_combinedFriction, p.m_combinedRollingFriction,
+                         p.m_combinedSpinningFriction, p.m_combinedRestitution})
+    w.value(v);
+  for (const int v : {p.m_partId0, p.m_partId1, p.m_index0, p.m_index1, p.m_contactPointFlags})
+    w.value<std::int32_t>(v);
+  for (const double v : {p.m_appliedImpulse, p.m_prevRHS, p.m_appliedImpulseLateral1, p.m_appliedImpulseLateral2,
+                         p.m_contactMotion1, p.m_contactMotion2, p.m_contactCFM, p.m_contactERP, p.m_frictionCFM})
+    w.value(v);
+  w.value<std::int32_t>(p.m_lifeTime);
+  put(w, p.m_lateralFrictionDir1);
+  put(w, p.m_lateralFrictionDir2);
+}
+
+void get_point(dem::ByteReader& r, btManifoldPoint& p) {
+  const char* what = "a Bullet contact point";
+  p = btManifoldPoint();
+  p.m_localPointA = get_bt_vector(r, what);
+  p.m_localPointB = get_bt_vector(r, what);
+  p.m_positionWorldOnB = get_bt_vector(r, what);
+  p.m_positionWorldOnA = get_bt_vector(r, what);
+  p.m_normalWorldOnB = get_bt_vector(r, what);
+  for (btScalar* v : {&p.m_distance1, &p.m_combinedFriction, &p.m_combinedRollingFriction,
+                      &p.m_combinedSpinningFriction, &p.m_combinedRestitution})
+    *v = r.value<double>(what);
+  for (int* v : {&p.m_partId0, &p.m_partId1, &p.m_index0, &p.m_index1, &p.m_contactPointFlags})
+    *v = r.value<std::int32_t>(what);
+  for (btScalar* v : {&p.m_appliedImpulse, &p.m_prevRHS, &p.m_appliedImpulseLateral1, &p.m_appliedImpulseLateral2,
+                      &p.m_contactMotion1, &p.m_contactMotion2, &p.m_contactCFM, &p.m_contactERP, &p.m_frictionCFM})
+    *v = r.value<double>(what);
+  p.m_lifeTime = r.value<std::int32_t>(what);
+  p.m_lateralFrictionDir1 = get_bt_vector(r, what);
+  p.m_lateralFrictionDir2 = get_bt_vector(r, what);
+}
+
+// A rigid body's state between steps (the fruit, or a kinematic mesh).
+void put_body(dem::ByteWriter& w, const btRigidBody& b) {
+  put(w, b.getWorldTransform());
+  put(w, b.getInterpolationWorldTransform());
+  put(w, b.getLinearVelocity());
+  put(w, b.getAngularVelocity());
+  put(w, b.getInterpolationLinearVelocity());
+  put(w, b.getInterpolationAngularVelocity());
+  put(w, b.getPushVelocity());
+  put(w, b.getTurnVelocity());
+  w.value<double>(b.getDeactivationTime());
+  w.value<double>(b.getHitFraction());
+}
+
+void get_body(dem::ByteReader& r, btRigidBody& b) {
+  const char* what = "a Bullet body";
+  const btTransform world = get_bt_transform(r, what);
+  const btTransform interpolation = get_bt_transform(r, what);
+  const btVector3 v = get_bt_vector(r, what), w = get_bt_vector(r, what);
+  const btVector3 iv = get_bt_vector(r, what), iw = get_bt_vector(r, what);
+  const btVector3 push = get_bt_vector(r, what), turn = get_bt_vector(r, what);
+  const double deactivation = r.value<double>(what), hit = r.value<double>(what);
+  b.setLinearVelocity(v);
+  b.setAngularVelocity(w);
+  // As Bullet's integrator ends a step (proceedToTransform): the pose and, from it, the world inertia tensor.
+  if (b.isKinematicObject()) b.setWorldTransform(world);
+  else b.setCenterOfMassTransform(world);
+  b.setInterpolationWorldTransform(interpolation);
+  b.setInterpolationLinearVelocity(iv);
+  b.setInterpolationAngularVelocity(iw);
+  b.setPushVelocity(push);
+  b.setTurnVelocity(turn);
+  b.setDeactivationTime(deactivation);
+  b.setHitFraction(hit);
+}
+
+}  // namespace
+
+std::string FruitBody::checkpoint() const {
+  const Impl& m = *impl_;
+  dem::ByteWriter w;
+  w.value(kFruitRecordVersion);
+  w.value<std::uint64_t>(m.meshes.size());
+  w.vector(m.particles);
+  w.value<std::uint64_t>(m.anchor_local.size());
+  for (const auto& a : m.anchor_local) put(w, a);
+  put(w, m.x_b);
+  put(w, m.v_b);
+  put(w, m.w_b);
+  put(w, m.r_b);
+  w.value(m.t_b);
+  w.value(m.time);
+  w.value<std::uint8_t>(m.started ? 1 : 0);
+  w.value(m.steps);
+  w.value(m.elapsed);
+  put(w, m.impulse);
+  put(w, m.angular_impulse);
+  put(w, m.force_now);
+  put(w, m.torque_now);
+  w.value(m.last_step_length);
+  for (const auto& km : m.meshes) {
+    put(w, km->now.world_from_mesh);
+    put(w, km->now.velocity);
+    put(w, km->now.angular_velocity);
+    put(w, km->impulse_on_body);
+    w.value<std::int32_t>(km->n_points);
+  }
+  // Bullet: the bodies (the fruit first, then the meshes: their order in the world), the pairs, the manifolds.
+  put_body(w, *m.body);
+  for (const auto& km : m.meshes) put_body(w, *km->body);
+  btOverlappingPairCache* cache = m.broadphase->getOverlappingPairCache();
+  const btBroadphasePairArray& pairs = cache->getOverlappingPairArray();
+  w.value<std::uint64_t>(pairs.size());
+  for (int k = 0; k < pairs.size(); ++k) {
+    const btBroadphasePair& p = pairs[k];
+    w.value<std::int32_t>(static_cast<const btCollisionObject*>(p.m_pProxy0->m_clientObject)->getWorldArrayIndex());
+    w.value<std::int32_t>(static_cast<const btCollisionObject*>(p.m_pProxy1->m_clientObject)->getWorldArrayIndex());
+    w.value<std::uint8_t>(p.m_algorithm ? 1 : 0);
+  }
+  const int n_manifolds = m.dispatcher->getNumManifolds();
+  w.value<std::uint64_t>(n_manifolds);
+  for (int k = 0; k < n_manifolds; ++k) {
+    const btPersistentManifold* man = m.dispatcher->getManifoldByIndexInternal(k);
+    w.value<std::int32_t>(man->getBody0()->getWorldArrayIndex());
+    w.value<std::int32_t>(man->getBody1()->getWorldArrayIndex());
+    w.value<std::int32_t>(man->m_companionIdA);
+    w.value<std::int32_t>(man->m_companionIdB);
+    w.value<double>(man->getContactBreakingThreshold());
+    w.value<double>(man->getContactProcessingThreshold());
+    w.value<std::int32_t>(man->getNumContacts());
+    for (int p = 0; p < man->getNumContacts(); ++p) put(w, man->getContactPoint(p));
+  }
+  return w.bytes();
+}
+
+void FruitBody::restore(std::string_view bytes, const std::string& source) {
+  Impl& m = *impl_;
+  dem::ByteReader r(bytes, source + " (fruit)");
+  if (m.started || !m.particles.empty() || m.broadphase->getOverlappingPairCache()->getNumOverlappingPairs() != 0 ||
+      m.dispatcher->getNumManifolds() != 0)
+    throw std::logic_error("FruitBody::restore: the fruit has already been attached or applied");
+  const auto version = r.value<std::uint32_t>("the fruit record's version");
+  if (version != kFruitRecordVersion)
+    r.fail("a fruit record of layout " + std::to_string(version) + ", this build reads " +
+           std::to_string(kFruitRecordVersion));
+  const auto n_meshes = r.value<std::uint64_t>("the kinematic mesh count");
+  if (n_meshes != m.meshes.size())
+    r.fail("the checkpoint's fruit touches " + std::to_string(n_meshes) + " kinematic meshes, this one " +
+           std::to_string(m.meshes.size()));
+  m.particles = r.vector<int>("the attached particles");
+  const auto n_anchors = r.value<std::uint64_t>("the anchor count");
+  if (n_anchors != m.particles.size()) r.fail("damaged: the anchors and attached particles disagree");
+  m.anchor_local.clear();
+  for (std::uint64_t k = 0; k < n_anchors; ++k) m.anchor_local.push_back(get_vector(r, "an anchor"));
+  m.x_b = get_vector(r, "the fruit's pose");
+  m.v_b = get_vector(r, "the fruit's velocity");
+  m.w_b = get_vector(r, "the fruit's angular velocity");
+  m.r_b = get_matrix(r, "the fruit's orientation");
+  m.t_b = r.value<double>("the Bullet time");
+  m.time = r.value<double>("the fruit's time");
+  m.started = r.value<std::uint8_t>("the fruit's start flag") != 0;
+  m.steps = r.value<std::int64_t>("the Bullet step count");
+  m.elapsed = r.value<double>("the interval accumulators");
+  m.impulse = get_vector(r, "the interval accumulators");
+  m.angular_impulse = get_vector(r, "the interval accumulators");
+  m.force_now = get_vector(r, "the stalk force");
+  m.torque_now = get_vector(r, "the stalk torque");
+  m.last_step_length = r.value<double>("the last Bullet step");
+  for (auto& km : m.meshes) {
+    km->now.world_from_mesh = get_rigid(r, "a kinematic mesh's pose");
+    km->now.velocity = get_vector(r, "a kinematic mesh's velocity");
+    km->now.angular_velocity = get_vector(r, "a kinematic mesh's velocity");
+    km->impulse_on_body = get_vector(r, "a kinematic mesh's contact impulse");
+    km->n_points = r.value<std::int32_t>("a kinematic mesh's contact points");
+  }
+  get_body(r, *m.body);
+  for (auto& km : m.meshes) get_body(r, *km->body);
+
+  // The pairs, in their order, each with its collision algorithm made as the dispatcher makes it
+  // (btCollisionDispatcher::defaultNearCallback); the algorithms make the manifolds, in the pairs' order.
+  btCollisionObjectArray& objects = m.world->getCollisionObjectArray();
+  auto object = [&](std::int32_t index) -> btCollisionObject* {
+    if (index < 0 || index >= objects.size()) r.fail("damaged: a Bullet body index " + std::to_string(index));
+    return objects[index];
+  };
+  btOverlappingPairCache* cache = m.broadphase->getOverlappingPairCache();
+  const auto n_pairs = r.value<std::uint64_t>("the overlapping pair count");
+  if (n_pairs > r.remaining()) r.fail("damaged: " + std::to_string(n_pairs) + " overlapping pairs");
+  std::vector<bool> with_algorithm;
+  for (std::uint64_t k = 0; k < n_pairs; ++k) {
+    btCollisionObject* a = object(r.value<std::int32_t>("an overlapping pair"));
+    btCollisionObject* b = object(r.value<std::int32_t>("an overlapping pair"));
+    with_algorithm.push_back(r.value<std::uint8_t>("an overlapping pair") != 0);
+    const btBroadphasePair* p = cache->addOverlappingPair(a->getBroadphaseHandle(), b->getBroadphaseHandle());
+    btBroadphasePairArray& all = cache->getOverlappingPairArray();
+    if (!p || all.size() != static_cast<int>(k + 1) || all[static_cast<int>(k)].m_pProxy0->m_clientObject != a ||
+        all[static_cast<int>(k)].m_pProxy1->m_clientObject != b)
+      r.fail("damaged: an overlapping pair that Bullet does not make in this order");
+  }
+  btBroadphasePairArray& all = cache->getOverlappingPairArray();
+  for (int k = 0; k < all.size(); ++k) {
+    if (!with_algorithm[static_cast<std::size_t>(k)]) continue;
+    btBroadphasePair& p = all[k];
+    const auto* a = static_cast<btCollisionObject*>(p.m_pProxy0->m_clientObject);
+    const auto* b = static_cast<btCollisionObject*>(p.m_pProxy1->m_clientObject);
+    const btCollisionObjectWrapper wa(nullptr, a->getCollisionShape(), a, a->getWorldTransform(), -1, -1);
+    const btCollisionObjectWrapper wb(nullptr, b->getCollisionShape(), b, b->getWorldTransform(), -1, -1);
+    p.m_algorithm = m.dispatcher->findAlgorithm(&wa, &wb, nullptr, BT_CONTACT_POINT_ALGORITHMS);
+  }
+  // The manifolds in the checkpoint's order (the creation order of the run that wrote it, with Bullet's
+  // swap-with-last on release), matched by their bodies; then their points.
+  const auto n_manifolds = r.value<std::uint64_t>("the manifold count");
+  if (n_manifolds != static_cast<std::uint64_t>(m.dispatcher->getNumManifolds()))
+    r.fail("damaged: " + std::to_string(n_manifolds) + " contact manifolds for " +
+           std::to_string(m.dispatcher->getNumManifolds()) + " colliding pairs");
+  btPersistentManifold** manifolds = m.dispatcher->getInternalManifoldPointer();
+  for (int k = 0; k < static_cast<int>(n_manifolds); ++k) {
+    const btCollisionObject* a = object(r.value<std::int32_t>("a manifold's body"));
+    const btCollisionObject* b = object(r.value<std::int32_t>("a manifold's body"));
+    int at = k;
+    while (at < static_cast<int>(n_manifolds) && !(manifolds[at]->getBody0() == a && manifolds[at]->getBody1() == b))
+      ++at;
+    if (at == static_cast<int>(n_manifolds)) r.fail("damaged: a contact manifold of a pair that does not collide");
+    std::swap(manifolds[k], manifolds[at]);
+    manifolds[k]->m_index1a = k;
+    manifolds[at]->m_index1a = at;
+    btPersistentManifold* man = manifolds[k];
+    man->m_companionIdA = r.value<std::int32_t>("a manifold");
+    man->m_companionIdB = r.value<std::int32_t>("a manifold");
+    man->setContactBreakingThreshold(r.value<double>("a manifold"));
+    man->setContactProcessingThreshold(r.value<double>("a manifold"));
+    const auto points = r.value<std::int32_t>("a manifold's point count");
+    if (points < 0 || points > MANIFOLD_CACHE_SIZE)
+      r.fail("damaged: a manifold of " + std::to_string(points) + " points");
+    man->setNumContacts(points);
+    for (int p = 0; p < points; ++p) get_point(r, man->getContactPoint(p));
+  }
+  if (r.remaining() != 0) r.fail("damaged: " + std::to_string(r.remaining()) + " bytes after the fruit's state");
+}
 
 }  // namespace stalklab::effectors

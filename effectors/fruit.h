@@ -31,16 +31,24 @@
 // callback, after Bullet's own finite-difference velocity for kinematic bodies). Gravity on the fruit is the
 // world's gravity. Bullet's integrator is semi-implicit Euler, so a free fall is x0 + g t (t + H) / 2 at the step
 // times (first order in H).
-// Contact: Bullet's sequential-impulse solver (rigid, no contact stiffness), two friction directions, combined
-// friction and restitution the fruit's (the meshes carry 1 for both and Bullet multiplies them). Penetration is
-// always removed by split impulses (positional, no velocity: Bullet's default Baumgarte term turns a micrometre
-// of overlap into a bounce at H = 10 us). Before the solver runs, each fruit contact point is moved onto the true
+// Broadphase: btSimpleBroadphase (every pair of bodies tested each step; the world holds the fruit and a few
+// kinematic meshes). Its overlapping pairs are those whose AABBs overlap now, a function of the bodies' poses,
+// unlike btDbvtBroadphase's, which follow its tree's fattened, lazily updated boxes: so a checkpoint needs only the
+// pairs' order, not the broadphase's internals (checkpoint() below).
+// Contact: Bullet's sequential-impulse solver, two friction directions, combined friction and restitution the
+// fruit's (the meshes carry 1 for both and Bullet multiplies them). A rigid contact's penetration is removed by
+// split impulses (positional, no velocity: Bullet's default Baumgarte term turns a micrometre of overlap into a
+// bounce at H = 10 us); a soft one (FruitSpec::contact_stiffness) is Bullet's implicit spring-damper, its
+// penetration in the velocity solve through erp and cfm (split off, the spring would give no force: fruit.cpp).
+// Before the solver runs, each fruit contact point is moved onto the true
 // ellipsoid where its outward normal is Bullet's contact normal, and the distance is remeasured from there: GJK's
 // witness points on a smooth body are up to ~0.1 mm off, which would roll a resting fruit away.
 #pragma once
 
 #include <cstdint>
 #include <memory>
+#include <string>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Core>
@@ -69,7 +77,8 @@ struct FruitSpec {
   double friction = 0.8;              // [-] fruit-to-kinematic-body Coulomb friction (>= 0)
   double restitution = 0.0;           // [-] fruit-to-kinematic-body restitution in [0, 1]
   // [N/m] Compliance of the fruit's skin and flesh against a kinematic body (a gripper pad): Bullet's soft
-  // contact (btCollisionObject::setContactStiffnessAndDamping), F = k d + c v with c = 2 zeta sqrt(k m). A rigid
+  // contact (btCollisionObject::setContactStiffnessAndDamping, without split impulses), F = k d + c v with
+  // c = 2 zeta sqrt(k m). A rigid
   // (impulse) contact gives a force loop only impulses m dv / H, hundreds of newtons for a pad closing at
   // 0.2 m/s; 2e4 N/m is a firm kiwifruit (0.25 mm under a 5 N pad; the picking scenario's default). 0: rigid
   // (Bullet's impulse contact).
@@ -123,6 +132,24 @@ class FruitBody : public dem::ParticleCoupling {
   double time() const;                       // [s] s.time of the last apply (the start time before any)
   double bullet_time() const;                // [s] time of the fruit's Bullet state (t_b)
   std::int64_t bullet_steps() const;         // Bullet steps taken
+
+  // ---- checkpoint and restart (lab/checkpoint.h) ----
+  // The fruit's whole state between two engine steps, as bytes: its clock and the impulse accumulated over the
+  // current Bullet interval, the attached particles and their anchors, each kinematic body's contact impulse of
+  // the last Bullet step, and what Bullet keeps from one step to the next that changes the next step: the rigid
+  // body (pose, velocities, their interpolation copies, push and turn velocities, deactivation time), the
+  // kinematic bodies' poses and velocities, the broadphase's overlapping pairs in their order, and every
+  // persistent contact manifold in the dispatcher's order (the order the solver sweeps them in) with its points:
+  // local and world points, normal, distance, combined friction, restitution and contact stiffness and damping,
+  // the applied normal and friction impulses that warm-start the next solve, the friction directions, lifetimes
+  // and flags. Bullet's other caches are rebuilt every step (AABBs, islands, the solver's bodies and
+  // constraints, the per-triangle collision algorithms) or hold no state (the broadphase, see above).
+  std::string checkpoint() const;
+  // Puts a checkpoint() back into a FruitBody built from the same spec, with the same kinematic meshes added in
+  // the same order (the same motions), no particle attached and not yet applied; it then steps on bit-identically
+  // to the fruit that wrote it (tests/effectors/test_fruit.cpp, FruitCheckpoint). Throws dem::StateFormatError
+  // naming `source` for bytes that are damaged or of another fruit (another number of kinematic meshes).
+  void restore(std::string_view bytes, const std::string& source);
 
  private:
   struct Impl;

@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "dem/state_io.h"
 #include "geometry/mesh_generators.h"
 
 namespace stalklab::effectors {
@@ -101,6 +102,7 @@ struct Gripper::Controller {
   const dem::Simulation* sim = nullptr;             // the engine that owns the motion functions
   std::array<int, 2> body{-1, -1};
   std::function<Eigen::Vector3d(int)> extra;
+  double extra_filter_time = 0.0;             // [s] > 0: the extra reaction's own low-pass (set_extra_reaction)
 
   bool started = false;
   double time = kNaN;                         // [s] of the state below
@@ -108,9 +110,15 @@ struct Gripper::Controller {
   std::array<double, 2> speed{0.0, 0.0};      // [m/s] ds_k/dt over the last interval
   std::array<double, 2> raw{0.0, 0.0};        // [N] F_k
   std::array<double, 2> filtered{0.0, 0.0};   // [N] F_k^f
+  // With an extra filter: F_k^f is the particles' part through filter_time plus the extra part through its own.
+  std::array<double, 2> filtered_particles{0.0, 0.0}, filtered_extra{0.0, 0.0};  // [N]
   bool holding = false;
   double hold_start = kNaN;
   std::array<dem::MeshMotion, 2> pose;
+  // Restored from a checkpoint: the reactions the first step after it reads instead of measuring them (the
+  // engine that restarted has not evaluated them yet): F_k, or its particles' and extra parts.
+  bool restored = false;
+  std::array<double, 2> pending{0.0, 0.0}, pending_extra{0.0, 0.0};
 
   Eigen::Vector3d direction(int k) const { return k == 0 ? axis : Eigen::Vector3d(-axis); }
 
@@ -132,15 +140,38 @@ struct Gripper::Controller {
     if (extra) f += extra(k);
     return -f.dot(direction(k));
   }
+  // Its parts: the particles' and the extra body's (+ 0.0: no negative zero, whether or not the body is set yet).
+  double measure_particles(int k) const {
+    Eigen::Vector3d f = Eigen::Vector3d::Zero();
+    if (sim != nullptr && body[k] >= 0 && body[k] < sim->n_mesh_bodies()) f += to_eigen(sim->mesh_force(body[k]));
+    return -f.dot(direction(k));
+  }
+  double measure_extra(int k) const { return extra ? -extra(k).dot(direction(k)) + 0.0 : 0.0; }
+  bool split_filter() const { return extra && extra_filter_time > 0.0; }
 
   // Advances the loop from `time` to t > time over one engine step (see gripper.h).
   void advance(double t) {
     const double dt = t - time;
     const double alpha = spec.filter_time > 0.0 ? -std::expm1(-dt / spec.filter_time) : 1.0;
-    for (int k = 0; k < 2; ++k) {
-      raw[k] = measure(k);
-      filtered[k] += alpha * (raw[k] - filtered[k]);
+    if (split_filter()) {
+      const double beta = -std::expm1(-dt / extra_filter_time);
+      for (int k = 0; k < 2; ++k) {
+        const double p = restored ? pending[k] : measure_particles(k);
+        const double e = restored ? pending_extra[k] : measure_extra(k);
+        raw[k] = p + e;
+        filtered_particles[k] += alpha * (p - filtered_particles[k]);
+        filtered_extra[k] += beta * (e - filtered_extra[k]);
+        filtered[k] = filtered_particles[k] + filtered_extra[k];
+      }
+    } else {
+      for (int k = 0; k < 2; ++k) {
+        raw[k] = restored ? pending[k] : measure(k);
+        filtered[k] += alpha * (raw[k] - filtered[k]);
+        filtered_particles[k] = filtered[k];  // all of it, should an extra filter be set later
+        filtered_extra[k] = 0.0;
+      }
     }
+    restored = false;
     // Time of the interval spent closing (delay <= t < release) and opening (t >= release).
     const double closing = std::max(0.0, std::min(t, spec.release_time) - std::max(time, spec.delay));
     const double opening = std::max(0.0, t - std::max(time, spec.release_time));
@@ -208,7 +239,7 @@ Gripper::Gripper(GripperSpec spec) : spec_(std::move(spec)) {
 
 void Gripper::attach(dem::Simulation& sim, dem::MaterialIndex material) {
   if (ctrl_->sim != nullptr) throw std::logic_error("gripper '" + spec_.name + "': already attached to a simulation");
-  if (ctrl_->started)
+  if (ctrl_->started && !ctrl_->restored)
     throw std::logic_error("gripper '" + spec_.name + "': its controller has already run (attach a fresh gripper)");
   ctrl_->sim = &sim;
   for (int k = 0; k < 2; ++k) {
@@ -231,7 +262,18 @@ void Gripper::attach(dem::Simulation& sim, dem::MaterialIndex material) {
   }
 }
 
-void Gripper::set_extra_reaction(std::function<Eigen::Vector3d(int finger)> f) { ctrl_->extra = std::move(f); }
+void Gripper::set_extra_reaction(std::function<Eigen::Vector3d(int finger)> f, double filter_time) {
+  if (!(std::isfinite(filter_time) && filter_time >= 0.0))
+    throw std::invalid_argument("gripper '" + spec_.name + "': extra reaction filter time " + fmt(filter_time) +
+                                " s (valid: finite and >= 0)");
+  Controller& c = *ctrl_;
+  c.extra = std::move(f);
+  c.extra_filter_time = filter_time;
+}
+
+double extra_reaction_filter_time(double gain, double contact_damping, double sample_period) {
+  return 4.0 * (1.0 + gain * contact_damping) * sample_period;
+}
 
 double Gripper::grip_force() const { return 0.5 * (ctrl_->filtered[0] + ctrl_->filtered[1]); }
 double Gripper::raw_grip_force() const { return 0.5 * (ctrl_->raw[0] + ctrl_->raw[1]); }
@@ -252,5 +294,55 @@ Eigen::Vector3d Gripper::closing_direction(int finger) const {
 geometry::RigidTransform Gripper::world_from_pad(int finger) const { return ctrl_->pose.at(finger).world_from_mesh; }
 std::shared_ptr<const geometry::TriangleMesh> Gripper::pad_mesh() const { return mesh_; }
 const GripperSpec& Gripper::spec() const { return spec_; }
+
+namespace {
+constexpr std::uint32_t kGripperRecordVersion = 1;  // bump when the layout below changes
+}  // namespace
+
+std::string Gripper::checkpoint() const {
+  const Controller& c = *ctrl_;
+  dem::ByteWriter w;
+  w.value(kGripperRecordVersion);
+  w.value<std::uint8_t>(c.started ? 1 : 0);
+  w.value(c.time);
+  for (const auto* a : {&c.travel, &c.speed, &c.raw, &c.filtered, &c.filtered_particles, &c.filtered_extra})
+    for (const double v : *a) w.value(v);
+  w.value<std::uint8_t>(c.holding ? 1 : 0);
+  w.value(c.hold_start);
+  // What the next step reads: F_k, or its parts when the extra reaction has its own filter.
+  for (int k = 0; k < 2; ++k) {
+    if (c.restored) {
+      w.value(c.pending[k]);
+      w.value(c.pending_extra[k]);
+    } else {
+      w.value(c.split_filter() ? c.measure_particles(k) : c.measure(k));
+      w.value(c.measure_extra(k));
+    }
+  }
+  return w.bytes();
+}
+
+void Gripper::restore(std::string_view bytes, const std::string& source) {
+  Controller& c = *ctrl_;
+  if (c.sim != nullptr) throw std::logic_error("gripper '" + spec_.name + "': restore before attach");
+  dem::ByteReader r(bytes, source + " (gripper '" + spec_.name + "')");
+  const auto version = r.value<std::uint32_t>("the gripper record's version");
+  if (version != kGripperRecordVersion)
+    r.fail("a gripper record of layout " + std::to_string(version) + ", this build reads " +
+           std::to_string(kGripperRecordVersion));
+  c.started = r.value<std::uint8_t>("the controller") != 0;
+  c.time = r.value<double>("the controller");
+  for (auto* a : {&c.travel, &c.speed, &c.raw, &c.filtered, &c.filtered_particles, &c.filtered_extra})
+    for (double& v : *a) v = r.value<double>("the controller");
+  c.holding = r.value<std::uint8_t>("the controller") != 0;
+  c.hold_start = r.value<double>("the controller");
+  for (int k = 0; k < 2; ++k) {
+    c.pending[k] = r.value<double>("the reactions");
+    c.pending_extra[k] = r.value<double>("the reactions");
+  }
+  if (r.remaining() != 0) r.fail("damaged: bytes after the gripper's state");
+  c.restored = c.started;
+  c.update_poses();
+}
 
 }  // namespace stalklab::effectors

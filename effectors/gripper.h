@@ -31,6 +31,23 @@
 // stalk-like contact stiffnesses K = 1e4..1e6 N/m, F_set = 5 N and close_speed = 0.05 m/s: gain = 0.05 m/(s N),
 // time constant 1/(gain K) = 2 ms..20 us, gain K dt <= 0.05 at dt <= 1e-6 s (stable by a factor 40), damping
 // ratio from the default 20 us filter >= 0.5.
+// Extra reaction of a body with its own integrator (set_extra_reaction; the fruit in Bullet, effectors/fruit.h):
+// its force is a mean over that body's step H, held for H (10 us for the fruit, some twenty engine steps), and a
+// soft contact of stiffness K and damping c answers the pad's speed at once, F = K d + c v. The loop through a
+// low-pass of time constant tau is then tau F^f'' + (1 + gain c) F^f' + gain K F^f = gain K F_set: a fast pole
+// -(1 + gain c) / tau and a slow one near -gain K / (1 + gain c) (at most the contact's own K / c). A reaction
+// sampled every H follows the fast pole only when (1 + gain c) H / tau is well below one: the rule of thumb for
+// sampled loops samples the closed-loop dynamics several times per time constant (Astrom and Wittenmark,
+// Computer-Controlled Systems, on the choice of the sampling period); four times here, tau = 4 (1 + gain c) H
+// (extra_reaction_filter_time): 0.54 ms for the fruit (c = 62.6 N s/m, gain 0.2 m/(s N), H = 10 us). At the
+// 20 us filter that ratio was 6.8 and the loop rang as a limit cycle at the speed clamp: the pads struck the fruit
+// in single-Bullet-step pulses (18-29 N while on) some 30 us apart, the filtered force swung from 1.2 to 22 N and
+// the commanded speed sat at +-close_speed 62 % of the hold. A saturated loop balances the time spent above its
+// proportional band against the time below, so it held the median of the filtered force at F_set (4.96 N) while
+// the skewed pulse train's mean sat 13.6 % above it (the bias tests/lab/test_picking.cpp had been loosened to 15 %
+// for). The loop needs the contact's spring too: a filter alone, with the spring split off in Bullet (the contact a
+// damper), held 4.9 N while the pads crept into the fruit at 20 mm/s. The extra reaction has its own filter; the
+// particles' reaction keeps filter_time, so a gripper on the stalk alone runs as before, bit for bit.
 // FingerDrive::kMirrored couples the fingers as one actuator (rack and pinion): both use the mean force and move
 // together; kIndependent (default) gives each finger its own loop, so each presses with F_set even on an
 // off-centre stalk (a self-centring, compliant gripper).
@@ -54,6 +71,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <string_view>
 
 #include <Eigen/Core>
 
@@ -99,6 +117,11 @@ struct GripperSpec {
   double effective_gain() const;  // [m/(s N)] gain, or the automatic one when gain == 0
 };
 
+// [s] The time constant of the low-pass on an extra reaction (Gripper::set_extra_reaction) that a body stepped at
+// its own period H reports: a mean over each of its steps, held for H, from a contact of damping c [N s/m] (with
+// the admittance gain [m/(s N)]): 4 (1 + gain c) H. See "Extra reaction" in the header comment.
+double extra_reaction_filter_time(double gain, double contact_damping, double sample_period);
+
 class Gripper {
  public:
   // Validates the spec and builds the pad mesh (geometry::make_box) and its BVH. Throws ToolError.
@@ -112,7 +135,10 @@ class Gripper {
   // Optional extra reaction on each finger from outside the particles (e.g. a rigid fruit pressing on the pads):
   // called by the controller once per step and finger with the finger index (0 or 1); returns the force of that
   // body ON the finger [N, world]. It sees the gripper state of the previous step. Set before or between steps.
-  void set_extra_reaction(std::function<Eigen::Vector3d(int finger)> f);
+  // `filter_time` [s] > 0: the extra reaction goes through a low-pass of its own, of this time constant, the
+  // particles' reaction through filter_time, and F_k^f is their sum; 0: F_k (the sum) through filter_time. For a
+  // body stepped at its own, longer period (a fruit in Bullet) see extra_reaction_filter_time below.
+  void set_extra_reaction(std::function<Eigen::Vector3d(int finger)> f, double filter_time = 0.0);
 
   double grip_force() const;        // [N] filtered: mean over the fingers of F_k^f
   double raw_grip_force() const;    // [N] unfiltered mean of F_k (the reactions of the previous step)
@@ -133,6 +159,16 @@ class Gripper {
   geometry::RigidTransform world_from_pad(int finger) const;
   std::shared_ptr<const geometry::TriangleMesh> pad_mesh() const;  // mesh frame [m], for rendering
   const GripperSpec& spec() const;
+
+  // ---- checkpoint and restart (lab/checkpoint.h) ----
+  // The controller's state between two engine steps, as bytes: its time, each finger's travel, speed, measured and
+  // filtered force, the hold, and the reactions its next step will read (the pads' reactions of the last force
+  // evaluation and the extra reaction: a restarted engine has not evaluated them yet).
+  std::string checkpoint() const;
+  // Puts a checkpoint() back into a gripper of the same spec before attach(); the gripper then closes, holds and
+  // reports bit-identically to the one that wrote it, its first step reading the checkpoint's reactions. Throws
+  // dem::StateFormatError naming `source` for damaged bytes; std::logic_error once attached.
+  void restore(std::string_view bytes, const std::string& source);
 
   struct Controller;  // defined in gripper.cpp; shared with the motion functions
 

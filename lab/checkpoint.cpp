@@ -52,16 +52,6 @@ dem::BreakEvent read_break(dem::ByteReader& r) {
   return b;
 }
 
-nlohmann::json material_json(const dem::Material& m) {
-  return {{"name", m.name}, {"density", m.density}, {"youngs_modulus", m.youngs_modulus},
-          {"poisson_ratio", m.poisson_ratio}};
-}
-
-nlohmann::json interaction_json(const dem::InteractionProperties& p) {
-  return {{"restitution", p.restitution}, {"static_friction", p.static_friction},
-          {"rolling_friction", p.rolling_friction}, {"rolling_model", static_cast<int>(p.rolling_model)}};
-}
-
 nlohmann::json bond_params_json(const dem::BondParams& b) {
   return {{"normal_stiffness", b.normal_stiffness}, {"shear_stiffness", b.shear_stiffness},
           {"tensile_strength", b.tensile_strength}, {"shear_strength", b.shear_strength},
@@ -79,6 +69,16 @@ std::string dotted(const std::string& pointer) {
 }
 
 }  // namespace
+
+nlohmann::json material_json(const dem::Material& m) {
+  return {{"name", m.name}, {"density", m.density}, {"youngs_modulus", m.youngs_modulus},
+          {"poisson_ratio", m.poisson_ratio}};
+}
+
+nlohmann::json interaction_json(const dem::InteractionProperties& p) {
+  return {{"restitution", p.restitution}, {"static_friction", p.static_friction},
+          {"rolling_friction", p.rolling_friction}, {"rolling_model", static_cast<int>(p.rolling_model)}};
+}
 
 std::string hash_text(std::uint64_t h) {
   char b[24];

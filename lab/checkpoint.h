@@ -120,6 +120,9 @@ std::uint64_t model_fingerprint(const dem::Model& m);
 
 // The stalk spec as JSON, every field by name (the settings of a checkpoint).
 nlohmann::json stalk_settings_json(const dem::StalkSpec& s);
+// A contact material and an interaction as JSON, by name (parts of the settings above).
+nlohmann::json material_json(const dem::Material& m);
+nlohmann::json interaction_json(const dem::InteractionProperties& p);
 
 // The bond utilisation and a list of points in a recorder (ByteWriter / ByteReader).
 void write_utilisation(dem::ByteWriter& w, const BondUtilisation& u);

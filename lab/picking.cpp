@@ -60,6 +60,133 @@ void PickingSpec::validate() const {
   if (!moving) throw std::invalid_argument("picking.tools: no moving tool (a design needs at least one cutter that moves)");
 }
 
+namespace {
+
+nlohmann::json vec_json(const Eigen::Vector3d& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
+
+nlohmann::json rigid_json(const geometry::RigidTransform& x) {
+  nlohmann::json r = nlohmann::json::array();
+  for (int i = 0; i < 3; ++i) r.push_back(vec_json(x.rotation.row(i).transpose()));
+  return {{"rotation", r}, {"translation", vec_json(x.translation)}};
+}
+
+nlohmann::json tool_material_json(const effectors::ToolMaterial& m) {
+  return {{"material", material_json(m.material)},
+          {"stalk_contact", m.stalk_contact ? interaction_json(*m.stalk_contact) : nlohmann::json()}};
+}
+
+// FNV-1a over doubles and integers, for the fingerprints of a tool's mesh and motion.
+struct Fingerprint {
+  std::uint64_t h = 1469598103934665603ull;
+  template <class T>
+  void add(const T& v) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    const auto* p = reinterpret_cast<const unsigned char*>(&v);
+    for (std::size_t k = 0; k < sizeof(T); ++k) {
+      h ^= p[k];
+      h *= 1099511628211ull;
+    }
+  }
+  void add(const Eigen::Vector3d& v) {
+    for (int i = 0; i < 3; ++i) add(v[i]);
+  }
+};
+
+// The tool's built mesh (vertices and triangles, after validation) and its motion at 257 instants over
+// [0, t_end] (pose, velocity, angular velocity): an edited mesh file, generator or motion changes them.
+std::string mesh_fingerprint(const geometry::TriangleMesh& mesh) {
+  Fingerprint f;
+  f.add<std::uint64_t>(mesh.vertices().size());
+  for (const auto& v : mesh.vertices()) f.add(v);
+  f.add<std::uint64_t>(mesh.triangles().size());
+  for (const auto& t : mesh.triangles())
+    for (int c = 0; c < 3; ++c) f.add<std::int64_t>(t[c]);
+  return hash_text(f.h);
+}
+
+std::string motion_fingerprint(const effectors::Kinematics& k, double t_end) {
+  Fingerprint f;
+  for (int q = 0; q <= 256; ++q) {
+    const effectors::Pose p = k.at(t_end * q / 256.0);
+    for (int i = 0; i < 3; ++i) f.add(Eigen::Vector3d(p.world_from_tool.rotation.col(i)));
+    f.add(p.world_from_tool.translation);
+    f.add(p.velocity);
+    f.add(p.angular_velocity);
+  }
+  f.add(k.end_time());
+  return hash_text(f.h);
+}
+
+}  // namespace
+
+nlohmann::json PickingSpec::settings_json() const {
+  using nlohmann::json;
+  json j;
+  j["name"] = name;
+  j["stalk"] = stalk_settings_json(stalk);
+  j["bond_torque_feedback"] = bond_torque_feedback;
+  j["gravity"] = gravity;
+  j["vine_hold_length"] = vine_hold_length;
+  j["with_fruit"] = with_fruit;
+  j["fruit"] = {{"mass", fruit.mass},
+                {"semi_axes", vec_json(fruit.semi_axes)},
+                {"attach_stiffness", fruit.attach_stiffness},
+                {"attach_damping_ratio", fruit.attach_damping_ratio},
+                {"substep", fruit.substep},
+                {"friction", fruit.friction},
+                {"restitution", fruit.restitution},
+                {"contact_stiffness", fruit.contact_stiffness},
+                {"contact_damping_ratio", fruit.contact_damping_ratio}};
+  j["fruit_attach_length"] = fruit_attach_length;
+  j["settle_time"] = settle_time;
+  if (gripper) {
+    const effectors::GripperSpec& g = *gripper;
+    j["gripper"] = {{"name", g.name},
+                    {"centre", vec_json(g.centre)},
+                    {"closing_axis", vec_json(g.closing_axis)},
+                    {"stalk_axis", vec_json(g.stalk_axis)},
+                    {"pad_size", vec_json(g.pad_size)},
+                    {"opening", g.opening},
+                    {"close_speed", g.close_speed},
+                    {"force_limit", g.force_limit},
+                    {"delay", g.delay},
+                    {"release_time", std::isfinite(g.release_time) ? json(g.release_time) : json("never")},
+                    {"gain", g.gain},
+                    {"filter_time", g.filter_time},
+                    {"drive", g.drive == effectors::FingerDrive::kMirrored ? "mirrored" : "independent"},
+                    {"material", tool_material_json(g.material)}};
+  } else {
+    j["gripper"] = nullptr;
+  }
+  j["gripper_grips_fruit"] = gripper_grips_fruit;
+  json tl = json::array();
+  for (const effectors::ToolSpec& t : tools) {
+    const effectors::Tool built = effectors::build_tool(t);
+    const effectors::Kinematics& k = t.kinematics;
+    tl.push_back({{"name", t.name},
+                  {"material", tool_material_json(t.material)},
+                  {"mesh", std::holds_alternative<effectors::MeshFile>(t.mesh)
+                               ? "file " + std::get<effectors::MeshFile>(t.mesh).path.filename().string()
+                               : effectors::mesh_generator_name(std::get<effectors::MeshGenerator>(t.mesh))},
+                  {"mesh_fingerprint", mesh_fingerprint(*built.mesh)},
+                  {"tool_from_mesh", rigid_json(t.tool_from_mesh)},
+                  {"reference_point", vec_json(t.reference_point)},
+                  {"motion", k.motion().kind_name()},
+                  {"start", rigid_json(k.start())},
+                  {"time_scale", k.time_scale()},
+                  {"travel_direction", vec_json(k.travel_direction())},
+                  {"motion_fingerprint", motion_fingerprint(k, max_time)}});
+  }
+  j["tools"] = tl;
+  j["max_time"] = max_time;
+  j["observe_after_severance"] = observe_after_severance;
+  j["local_damping"] = local_damping;
+  j["dt"] = dt;
+  j["curve_points"] = curve_points;
+  j["severance"] = {{"min_piece_fraction", severance.min_piece_fraction}, {"min_gap", severance.min_gap}};
+  return j;
+}
+
 int lead_tool(const PickingSpec& spec) {
   for (std::size_t k = 0; k < spec.tools.size(); ++k)
     if (spec.tools[k].kinematics.motion().kind() != effectors::Motion::Kind::kFixed) return static_cast<int>(k);
@@ -115,41 +242,54 @@ dem::StalkModel build_picking_stalk(const PickingSpec& spec) {
   return dem::build_stalk(st);
 }
 
-dem::SimulationSettings picking_settings(const PickingSpec& spec) {
+// A checkpoint's time step is the run's as it was chosen, not chosen anew.
+dem::SimulationSettings picking_settings(const PickingSpec& spec, const Checkpoint* from) {
   dem::SimulationSettings set;
-  set.dt = spec.dt;
+  set.dt = from ? from->record.dt : spec.dt;
   set.gravity = {-spec.gravity, 0.0, 0.0};
   set.local_damping = spec.local_damping;
   set.bond_torque_feedback = spec.bond_torque_feedback;
   return set;
 }
 
+constexpr const char* kPickProtocol = "picking";
+
 // One picking run: the stalk's simulation with the vine holder, the tools, the gripper and the fruit, and the
-// result it fills. Its steps, in order: the constructor sets the scene up, start() takes the first sample,
-// advance() runs the step loop, summarise() post-processes and hands the result over. Couplings refer to its
-// simulation, so the object stays where it was built.
+// result it fills. Its steps, in order: the constructor sets the scene up, start() takes the first sample (or
+// resume() puts a checkpoint's run back), advance() runs the step loop, summarise() post-processes and hands the
+// result over. Couplings refer to its simulation, so the object stays where it was built.
 class PickingRun {
  public:
   // Setup. Reads the spec (validated): builds the stalk and its simulation, holds the vine end, adds the tools and
   // the gripper, picks the particles the fruit is bonded to. Writes the result's counts, tools and set values.
-  PickingRun(const PickingSpec& spec, const PickingObserver& observer)
+  // With `from` (a checkpoint read from `source`): refuses one of other settings (`settings`, the spec's
+  // settings_json) or of another stalk model, starts the simulation from its State and the gripper's controller
+  // from its state; resume() does the rest. `policy` says when advance() writes checkpoints.
+  PickingRun(const PickingSpec& spec, const PickingObserver& observer, const CheckpointPolicy& policy = {},
+             nlohmann::json settings = {}, Checkpoint* from = nullptr, std::string source = {})
       : spec_(spec),
         observer_(observer),
+        policy_(policy),
+        settings_(std::move(settings)),
+        source_(std::move(source)),
         t0_(std::chrono::steady_clock::now()),
         stalk_(build_picking_stalk(spec)),
-        sim_(stalk_.model, picking_settings(spec)),
+        fingerprint_(model_fingerprint(*stalk_.model)),
+        sim_(stalk_.model, picking_settings(spec, from), starting_state(from)),
         s_(sim_.state()),
         n_(sim_.model().n_particles()) {
     res_.particles = stalk_.stats.particles;
     res_.bonds = stalk_.stats.bonds;
     res_.stalk = stalk_.stats;
+    // From the formation positions (a resumed State has moved on from them).
     double x_lo = std::numeric_limits<double>::max(), x_hi = -x_lo;
-    for (int i = 0; i < n_; ++i) {
-      x_lo = std::min(x_lo, s_.position[i].x);
-      x_hi = std::max(x_hi, s_.position[i].x);
+    for (const dem::Vec3& x : sim_.model().initial_position) {
+      x_lo = std::min(x_lo, x.x);
+      x_hi = std::max(x_hi, x.x);
     }
     hold_vine(x_hi);
     add_tools();
+    if (from) decode_recorder(from->record.recorder);
     add_gripper();
     if (spec_.with_fruit) find_fruit_particles(x_lo);
   }
@@ -169,11 +309,31 @@ class PickingRun {
     sample(s_.time);
   }
 
+  // In place of start(): the run of the checkpoint `record` (the one the constructor was given) as it was after
+  // its last step: the work and break log so far, the fruit with its Bullet state when it had been placed, the
+  // simulation initialised on the checkpoint's forces; advance() continues with the next step.
+  void resume(const CheckpointRecord& record) {
+    restore_outputs(sim_, record, source_);
+    if (fruit_placed_) place_fruit(/*restore=*/true);
+    sim_.initialize();
+    res_.dt = sim_.dt();
+    res_.threads = omp_get_max_threads();
+    steps_max_ = static_cast<std::int64_t>(std::ceil(spec_.max_time / sim_.dt()));
+    sample_every_ = std::max<std::int64_t>(1, steps_max_ / spec_.curve_points);
+    progress_every_ = std::max<std::int64_t>(1, steps_max_ / 100);
+    if (next_step_ < 1 || next_step_ >= steps_max_)
+      throw CheckpointError(source_ + ": a checkpoint at step " + std::to_string(next_step_) +
+                            " does not lie inside this run of " + std::to_string(steps_max_) + " steps");
+    res_.resumed_from_step = next_step_;
+    earlier_wall_s_ = record.wall_s;
+  }
+
   // The step loop: before each step the settling load or, at settle_time, the fruit's placement; after it the
   // sample when one is due, then the observer. Ends observe_after_severance after severance or at max_time and
   // samples the last state. Writes the curve and the running figures (sample) and the step count.
   void advance() {
-    std::int64_t step = 0;
+    std::int64_t step = next_step_;
+    auto last_write = std::chrono::steady_clock::now();
     for (; step < steps_max_; ++step) {
       if (spec_.with_fruit && !fruit_) {
         if (s_.time >= spec_.settle_time) place_fruit();
@@ -189,6 +349,18 @@ class PickingRun {
       if (done) {
         ++step;
         break;
+      }
+      // A checkpoint after a step's records, never after the last step (the run's outputs follow at once).
+      if (policy_.enabled() && step + 1 < steps_max_) {
+        const auto now = std::chrono::steady_clock::now();
+        const bool by_steps = policy_.every_steps > 0 && (step + 1) % policy_.every_steps == 0;
+        const bool by_time =
+            policy_.every_s > 0.0 && std::chrono::duration<double>(now - last_write).count() >= policy_.every_s;
+        if (by_steps || by_time) {
+          write_checkpoint_after(step + 1);
+          last_write = std::chrono::steady_clock::now();
+          if (policy_.after_write && policy_.after_write(step + 1)) throw RunInterrupted(step + 1);
+        }
       }
     }
     if (res_.curve.back().time < s_.time) sample(s_.time);
@@ -209,6 +381,7 @@ class PickingRun {
     if (grip_n_ > 0) res_.grip_force_mean = grip_sum_ / grip_n_;
     if (res_.severed && fruit_) judge_fruit();
     summarise_breaks();
+    res_.state_hash = sim_.state_hash();
     res_.wall_s = wall_s();
     return std::move(res_);
   }
@@ -240,9 +413,11 @@ class PickingRun {
   }
 
   // The gripper (effectors/gripper.h: a mesh body per finger) with the last extra tool material; its set force.
+  // A resumed run's controller is put back before the pads are added (the engine reads their pose then).
   void add_gripper() {
     if (!spec_.gripper) return;
     gripper_ = std::make_unique<effectors::Gripper>(*spec_.gripper);
+    if (!gripper_record_.empty()) gripper_->restore(gripper_record_, source_);
     gripper_->attach(sim_, stalk_.extra_tool_materials.back());
     res_.grip_force_set = spec_.gripper->force_limit;
   }
@@ -266,18 +441,21 @@ class PickingRun {
 
   // The fruit body in place of the settling load (cleared): at rest on anchors at the attached particles as they
   // are now, bonded with the bonds' normal stiffness unless the spec gives one; with the gripper's pads as
-  // kinematic meshes when they grip the fruit. Writes fruit_ and fruit_x0_.
-  void place_fruit() {
+  // kinematic meshes when they grip the fruit. Writes fruit_ and fruit_x0_. `restore`: the fruit of a resumed
+  // run, its state (anchors, Bullet's) from the checkpoint.
+  void place_fruit(bool restore = false) {
     effectors::FruitSpec f = spec_.fruit;
     f.gravity = Eigen::Vector3d(-spec_.gravity, 0.0, 0.0);
-    f.world_from_fruit = geometry::RigidTransform::from_translation(fruit_centre_now());
+    f.world_from_fruit = geometry::RigidTransform::from_translation(restore ? fruit_x0_ : fruit_centre_now());
     if (!(f.attach_stiffness > 0.0))
       f.attach_stiffness = spec_.stalk.bond.normal_stiffness * units::kPi * spec_.stalk.bond.radius *
                            spec_.stalk.bond.radius;
     fruit_ = std::make_shared<effectors::FruitBody>(f);
-    for (int i : attached_) s_.external_force[i] = dem::Vec3{};
-    fruit_->attach_particles(attached_, s_);
-    fruit_x0_ = fruit_->position();
+    if (!restore) {
+      for (int i : attached_) s_.external_force[i] = dem::Vec3{};
+      fruit_->attach_particles(attached_, s_);
+      fruit_x0_ = fruit_->position();
+    }
     if (gripper_ && spec_.gripper_grips_fruit) {
       std::vector<int> pad_index;
       for (int finger = 0; finger < 2; ++finger) {
@@ -285,10 +463,18 @@ class PickingRun {
         pad_index.push_back(fruit_->add_kinematic_mesh(gripper_->pad_mesh(),
                                                        [&sim = sim_, b](double) { return sim.mesh_motion(b); }));
       }
+      // The pads' force from the fruit is Bullet's, a mean over each Bullet step from a contact of damping
+      // c = 2 zeta sqrt(k m) (effectors/fruit.h): it gets its own filter, resolved by that step
+      // (effectors/gripper.h, "Extra reaction").
       effectors::FruitBody* fp = fruit_.get();
-      gripper_->set_extra_reaction([fp, pad_index](int finger) { return fp->contact_force(pad_index[finger]); });
+      const double damping = 2.0 * f.contact_damping_ratio * std::sqrt(f.contact_stiffness * f.mass);
+      gripper_->set_extra_reaction([fp, pad_index](int finger) { return fp->contact_force(pad_index[finger]); },
+                                   effectors::extra_reaction_filter_time(spec_.gripper->effective_gain(), damping,
+                                                                         f.substep));
     }
+    if (restore) fruit_->restore(fruit_record_, source_);
     sim_.add_coupling(fruit_);
+    fruit_placed_ = true;
   }
 
   // The settling load at time t [s]: the ramp's share of the fruit's weight, spread over the attached particles.
@@ -442,14 +628,112 @@ class PickingRun {
     res_.crush_zone_width = crush_zone_width(near);
   }
 
-  double wall_s() const {  // [s] since the run began
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+  double wall_s() const {  // [s] since the run began, with the time spent before a checkpoint it continues
+    return earlier_wall_s_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+  }
+
+  // ---- checkpoints ----
+
+  // The State the simulation starts from: the formation's, or a checkpoint's once its settings and stalk model
+  // are those of this run.
+  dem::State starting_state(Checkpoint* from) const {
+    if (!from) return dem::State::initial(*stalk_.model);
+    check_checkpoint_matches(from->record, kPickProtocol, settings_, fingerprint_, source_);
+    return std::move(from->state);
+  }
+
+  // Writes the checkpoint of the run after `steps_done` steps (advance()).
+  void write_checkpoint_after(std::int64_t steps_done) {
+    CheckpointRecord c = capture_outputs(sim_);
+    c.protocol = kPickProtocol;
+    c.settings = settings_;
+    c.model_fingerprint = fingerprint_;
+    c.stroke.step = steps_done;
+    c.wall_s = wall_s();
+    c.recorder = encode_recorder(steps_done);
+    write_checkpoint(policy_.dir, c, sim_.state());
+  }
+
+  // The run's own state beside the engine's: the step count, the curve and the running figures, the grip's
+  // tracker, the fruit (effectors::FruitBody::checkpoint, with Bullet's state) and the gripper's controller.
+  std::string encode_recorder(std::int64_t steps_done) const {
+    dem::ByteWriter w;
+    w.value(steps_done);
+    w.value<std::uint64_t>(res_.curve.size());
+    for (const PickingSample& p : res_.curve) {
+      for (const double v : {p.time, p.travel, p.cut_force, p.torque, p.work, p.grip_force, p.fruit_force, p.vine_force,
+                             p.fruit_drop, p.fruit_support, p.slip})
+        w.value(v);
+      w.value<std::int32_t>(p.broken);
+      w.value<std::int32_t>(p.pieces);
+    }
+    w.value<std::uint64_t>(res_.tools.size());
+    for (const PickingToolResult& t : res_.tools) {
+      w.value(t.peak_force);
+      w.value(t.peak_torque);
+    }
+    for (const double v : {res_.peak_force, res_.travel_at_peak, res_.energy, res_.peak_force_after_severance,
+                           res_.time_at_severance, res_.travel_at_severance, res_.peak_fruit_force,
+                           res_.peak_vine_force, res_.grip_hold_time, res_.slip_max})
+      w.value(v);
+    w.value<std::uint8_t>(res_.severed ? 1 : 0);
+    w.vector(gripped_);
+    w.value(gripped_x0_);
+    w.value(grip_sum_);
+    w.value<std::int32_t>(grip_n_);
+    w.value(drop_at_severance_);
+    w.value<std::uint8_t>(fruit_ ? 1 : 0);
+    for (int i = 0; i < 3; ++i) w.value(fruit_x0_[i]);
+    w.string(fruit_ ? fruit_->checkpoint() : std::string());
+    w.string(gripper_ ? gripper_->checkpoint() : std::string());
+    return w.bytes();
+  }
+
+  void decode_recorder(const std::string& bytes) {
+    dem::ByteReader r(bytes, source_ + " (picking recorder)");
+    next_step_ = r.value<std::int64_t>("the step count");
+    const auto n = r.value<std::uint64_t>("the curve size");
+    if (n > r.remaining()) r.fail("damaged: a curve of " + std::to_string(n) + " samples");
+    res_.curve.resize(static_cast<std::size_t>(n));
+    for (PickingSample& p : res_.curve) {
+      for (double* v : {&p.time, &p.travel, &p.cut_force, &p.torque, &p.work, &p.grip_force, &p.fruit_force,
+                        &p.vine_force, &p.fruit_drop, &p.fruit_support, &p.slip})
+        *v = r.value<double>("a sample");
+      p.broken = r.value<std::int32_t>("a sample");
+      p.pieces = r.value<std::int32_t>("a sample");
+    }
+    if (r.value<std::uint64_t>("the tool count") != res_.tools.size()) r.fail("damaged: another number of tools");
+    for (PickingToolResult& t : res_.tools) {
+      t.peak_force = r.value<double>("a tool's peaks");
+      t.peak_torque = r.value<double>("a tool's peaks");
+    }
+    for (double* v : {&res_.peak_force, &res_.travel_at_peak, &res_.energy, &res_.peak_force_after_severance,
+                      &res_.time_at_severance, &res_.travel_at_severance, &res_.peak_fruit_force,
+                      &res_.peak_vine_force, &res_.grip_hold_time, &res_.slip_max})
+      *v = r.value<double>("the running figures");
+    res_.severed = r.value<std::uint8_t>("the running figures") != 0;
+    gripped_ = r.vector<int>("the gripped section");
+    gripped_x0_ = r.value<double>("the gripped section");
+    grip_sum_ = r.value<double>("the grip's mean");
+    grip_n_ = r.value<std::int32_t>("the grip's mean");
+    drop_at_severance_ = r.value<double>("the drop at severance");
+    fruit_placed_ = r.value<std::uint8_t>("the fruit") != 0;
+    for (int i = 0; i < 3; ++i) fruit_x0_[i] = r.value<double>("the fruit's start");
+    fruit_record_ = r.string("the fruit");
+    gripper_record_ = r.string("the gripper");
+    if (fruit_placed_ != !fruit_record_.empty() || gripper_record_.empty() != !spec_.gripper)
+      r.fail("damaged: the fruit or gripper records disagree with the run");
+    if (r.remaining() != 0) r.fail("damaged: bytes after the recorder");
   }
 
   const PickingSpec& spec_;
   const PickingObserver& observer_;
+  const CheckpointPolicy policy_;
+  const nlohmann::json settings_;              // spec_.settings_json() when checkpoints are written or read
+  const std::string source_;                   // the checkpoint file a resumed run continues, for messages
   const std::chrono::steady_clock::time_point t0_;
   const dem::StalkModel stalk_;
+  const std::uint64_t fingerprint_;            // model_fingerprint of the stalk's model
   dem::Simulation sim_;
   dem::State& s_;
   const int n_;                                // particles
@@ -469,14 +753,33 @@ class PickingRun {
   double grip_sum_ = 0.0;                      // [N] grip force summed over the samples while holding
   int grip_n_ = 0;                             //     and their number
   double drop_at_severance_ = 0.0;             // [m] the fruit's drop at the severance sample
+
+  // A resumed run: where advance() starts, the wall time before the checkpoint, the parts of the checkpoint that
+  // are put back when their objects are built.
+  std::int64_t next_step_ = 0;
+  double earlier_wall_s_ = 0.0;
+  bool fruit_placed_ = false;                  // the fruit body has been placed (or, resuming, had been)
+  std::string fruit_record_, gripper_record_;
 };
 
 }  // namespace
 
-PickingResult run_picking(const PickingSpec& spec, const PickingObserver& observer) {
+PickingResult run_picking(const PickingSpec& spec, const PickingObserver& observer,
+                          const RunCheckpoints& checkpoints) {
   spec.validate();
-  PickingRun run(spec, observer);
-  run.start();
+  const bool resuming = !checkpoints.resume.empty();
+  nlohmann::json settings;
+  if (resuming || checkpoints.policy.enabled()) settings = spec.settings_json();
+  if (!resuming) {
+    PickingRun run(spec, observer, checkpoints.policy, std::move(settings));
+    run.start();
+    run.advance();
+    return run.summarise();
+  }
+  Checkpoint from = read_checkpoint(checkpoints.resume);
+  PickingRun run(spec, observer, checkpoints.policy, std::move(settings), &from,
+                 (checkpoints.resume / kCheckpointFile).string());
+  run.resume(from.record);
   run.advance();
   return run.summarise();
 }
@@ -541,6 +844,8 @@ nlohmann::json PickingResult::summary(const PickingSpec& spec) const {
   j["threads"] = threads;
   j["local_damping"] = spec.local_damping;
   j["bond_torque_feedback"] = spec.bond_torque_feedback;
+  j["state_hash"] = hash_text(state_hash);
+  j["resumed_from_step"] = resumed_from_step >= 0 ? json(resumed_from_step) : json(nullptr);
   j["stalk"] = stalk_json(spec.stalk, stalk);
   j["bond"] = bond_json(spec.stalk.bond);
   return j;

@@ -33,6 +33,7 @@
 #include "effectors/fruit.h"
 #include "effectors/gripper.h"
 #include "effectors/tool.h"
+#include "lab/checkpoint.h"
 #include "lab/loading.h"
 #include "lab/severance.h"
 #include "lab/stalk_params.h"
@@ -73,6 +74,10 @@ struct PickingSpec {
   int curve_points = 400;                   // samples of the time series over max_time
   SeveranceSpec severance;
   void validate() const;                    // throws std::invalid_argument naming the key and what is valid
+  // Every setting by name (a checkpoint's settings, lab/checkpoint.h): the stalk, the scenario, the fruit, the
+  // gripper and each tool (its material, frames, motion kind and start, and fingerprints of its built mesh and of
+  // its motion sampled over max_time, so that an edited mesh file or motion is named by tool). Builds the tools.
+  nlohmann::json settings_json() const;
 };
 
 struct PickingSample {
@@ -138,6 +143,8 @@ struct PickingResult {
   double dt = 0.0, wall_s = 0.0, end_time = 0.0;
   int threads = 1;
   dem::StalkStats stalk;
+  std::uint64_t state_hash = 0;          // Simulation::state_hash at the run's end
+  std::int64_t resumed_from_step = -1;   // the step of the checkpoint the run continued from; -1: none
   nlohmann::json summary(const PickingSpec& spec) const;   // summary.json: named keys with units
   std::string series_csv() const;                           // the time series, one row per sample
 };
@@ -156,7 +163,16 @@ struct PickingObserver {
   std::function<void(const dem::Simulation&, const PickingStepInfo&, bool last)> step;  // after every step
 };
 
-PickingResult run_picking(const PickingSpec& spec, const PickingObserver& observer = {});
+// With `checkpoints` (lab/checkpoint.h): writes checkpoints as its policy says (after a step, never after the
+// last), or continues the run of a checkpoint (refused, CheckpointError, when its settings or stalk differ from
+// `spec`). A checkpoint holds the engine's State, the gripper's controller, the fruit with Bullet's state between
+// steps (effectors/fruit.h: FruitBody::checkpoint), the curve and running figures so far and the step count, so
+// a continued run's result equals the uninterrupted run's (state hash, curve, breaks, summary) but for wall_s,
+// threads and resumed_from_step, on any thread count (tests/lab/test_checkpoint.cpp). Writing checkpoints does
+// not change the run. The observer sees only the steps the run takes (a resumed run's `step` starts after the
+// checkpoint).
+PickingResult run_picking(const PickingSpec& spec, const PickingObserver& observer = {},
+                          const RunCheckpoints& checkpoints = {});
 
 // The lead cutter (the first moving tool) and its travel at time t [m]: along its first linear direction
 // (Kinematics::travel), else the path of its material point that starts on the stalk axis at the tool origin's x

@@ -1,6 +1,7 @@
-// `stalklab bend --checkpoint-every-s S` killed with SIGKILL after its first checkpoint and continued with
-// `stalklab bend --resume RUN_DIR` ends as the uninterrupted run: the same state_hash in summary.json, curve.csv
-// and breaks.csv byte for byte. The killed run ran on 2 threads, the uninterrupted one and the resumed one on 1.
+// `stalklab bend --checkpoint-every-s S` (and `stalklab pick`) killed with SIGKILL after its first checkpoint and
+// continued with `--resume RUN_DIR` ends as the uninterrupted run: the same state_hash in summary.json, its curve
+// (curve.csv, series.csv) and breaks.csv byte for byte. The killed run ran on 2 threads, the uninterrupted one and
+// the resumed one on 1.
 #include <gtest/gtest.h>
 #include <fcntl.h>
 #include <signal.h>
@@ -138,6 +139,111 @@ TEST(CheckpointCli, ResumeAfterTheStalkFileChangedIsRefusedNamingTheSetting) {
   EXPECT_NE(log.find("stalk.bond.shear_stiffness"), std::string::npos) << log;
   EXPECT_NE(log.find(checkpoint.string()), std::string::npos) << log;
   EXPECT_FALSE(fs::exists(dir / "summary.json"));
+  fs::remove_all(root);
+}
+
+// A pick design with the gripper on the fruit (Bullet contact, holding from 1.6 ms) and a blade that cuts a coarse
+// stalk onto an anvil from 2.5 ms (severed near 6 ms).
+constexpr const char* kPickDesign = R"(
+[design]
+name = "ckpt_pick"
+[stalk]
+length_mm = 16
+seed = 3
+[scenario]
+max_time_ms = 9
+observe_after_severance_ms = 1
+[gripper]
+centre_mm = [-30.4, 0, 0]
+closing_axis = [0, 1, 0]
+pad_mm = [20, 3, 20]
+opening_mm = 48.4
+close_speed_mm_per_s = 200
+force_N = 5
+material = "pla"
+grips_fruit = true
+drive = "mirrored"
+[[tools]]
+name = "blade"
+material = "steel"
+[tools.mesh]
+generator = "straight_blade"
+width_mm = 10
+height_mm = 8
+thickness_mm = 0.5
+wedge_angle_deg = 20
+[tools.world_from_tool]
+translation_mm = [10, 0, 2.04]
+[tools.motion]
+type = "linear"
+direction = [0, 0, -1]
+speed_mm_per_s = 800
+acceleration_mm_per_s2 = inf
+delay = 0.0025
+distance_mm = 3.9
+[[tools]]
+name = "anvil"
+material = "steel"
+[tools.mesh]
+generator = "anvil"
+length_mm = 6
+width_mm = 12
+thickness_mm = 3
+top_z_mm = -1.84
+[tools.world_from_tool]
+translation_mm = [10, 0, 0]
+)";
+
+TEST(CheckpointCli, PickKilledAfterItsFirstCheckpointAndResumedEndsAsTheUninterruptedRun) {
+  const fs::path root = test::fresh_dir("checkpoint_cli_pick");
+  const fs::path design = root / "design.toml", plain = root / "plain", killed = root / "killed";
+  std::ofstream(design) << kPickDesign;
+  // A coarse quick stalk (364 particles; at 0.5 mm the fruit's weight alone breaks it): about a second a run.
+  const std::vector<std::string> args = {"pick", design.string(), "--quick", "--particle-radius-mm", "0.4"};
+  ASSERT_EQ(run(with(args, {"--out", plain.string(), "--threads", "1"}), root / "plain.log"), 0)
+      << test::read_text(root / "plain.log");
+
+  const pid_t pid =
+      spawn(with(args, {"--out", killed.string(), "--threads", "2", "--checkpoint-every-s", "0.1"}), root / "killed.log");
+  const fs::path checkpoint = killed / "checkpoint" / "checkpoint.bin";
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (!fs::exists(checkpoint) && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  ::kill(pid, SIGKILL);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status)) << "the run ended before it could be killed:\n" << test::read_text(root / "killed.log");
+  ASSERT_TRUE(fs::exists(checkpoint)) << test::read_text(root / "killed.log");
+  ASSERT_FALSE(fs::exists(killed / "summary.json"));
+  ASSERT_TRUE(fs::exists(killed / "options.json"));
+
+  // Another grip force on resume is refused, naming the option; the checkpoint stays.
+  EXPECT_EQ(run({"pick", "--resume", killed.string(), "--grip-force-n", "4"}, root / "refused.log"), 2);
+  const std::string refused = test::read_text(root / "refused.log");
+  EXPECT_NE(refused.find("--grip-force-n"), std::string::npos) << refused;
+  ASSERT_TRUE(fs::exists(checkpoint));
+
+  ASSERT_EQ(run({"pick", "--resume", killed.string(), "--threads", "1"}, root / "resumed.log"), 0)
+      << test::read_text(root / "resumed.log");
+  const nlohmann::json a = summary_of(plain), b = summary_of(killed);
+  EXPECT_EQ(b["state_hash"], a["state_hash"]);
+  EXPECT_EQ(b["steps"], a["steps"]);
+  EXPECT_EQ(b["grip_force_mean_N"], a["grip_force_mean_N"]);
+  EXPECT_TRUE(a["resumed_from_step"].is_null());
+  ASSERT_TRUE(b["resumed_from_step"].is_number_integer());
+  EXPECT_GT(b["resumed_from_step"].get<long long>(), 0);
+  EXPECT_LT(b["resumed_from_step"].get<long long>(), b["steps"].get<long long>());
+  EXPECT_EQ(test::read_text(killed / "series.csv"), test::read_text(plain / "series.csv"));
+  EXPECT_EQ(test::read_text(killed / "breaks.csv"), test::read_text(plain / "breaks.csv"));
+  EXPECT_FALSE(fs::exists(killed / "checkpoint")) << "a finished run's checkpoint goes";
+  EXPECT_EQ(run({"pick", "--resume", killed.string()}, root / "again.log"), 0);
+  EXPECT_NE(test::read_text(root / "again.log").find("nothing to resume"), std::string::npos);
+
+  // `stalklab pick --help` lists the options as bend's.
+  ASSERT_EQ(run({"pick", "--help"}, root / "help.log"), 0);
+  const std::string help = test::read_text(root / "help.log");
+  EXPECT_NE(help.find("--checkpoint-every-s"), std::string::npos) << help;
+  EXPECT_NE(help.find("--resume"), std::string::npos) << help;
   fs::remove_all(root);
 }
 

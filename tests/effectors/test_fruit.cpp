@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "dem/simulation.h"
+#include "dem/state_io.h"
 #include "effectors/fruit.h"
 #include "geometry/mesh_generators.h"
 
@@ -345,7 +346,115 @@ TEST(FruitContact, APlateMovingUpCarriesTheFruitAtItsSpeed) {
   EXPECT_LT(std::hypot(fruit.velocity().x(), fruit.velocity().y()), 1e-3 * v);
 }
 
-// ---- 7. validation ----
+// ---- 7. checkpoint and restart ----
+
+// A fruit (soft contact, gravity) squeezed between two kinematic plates, the upper one sliding sideways (friction),
+// whose contact manifolds end up in the dispatcher in another order than the meshes': the fruit rests on the lower
+// plate, which then leaves the broadphase's reach while the upper one comes within it (its pair and manifold made
+// first) and comes back (its own made anew, after the upper one's). One particle is bonded to the fruit (an anchor
+// spring). The fruit restarted from a checkpoint taken while both plates press (two points each) steps on
+// bit-identically: every pose, velocity and contact force, and in the end its whole state, Bullet's manifolds
+// included, byte for byte.
+struct SqueezedFruit {
+  static FruitSpec spec() {
+    FruitSpec f;
+    f.contact_stiffness = 2e4;
+    f.attach_stiffness = 50.0;
+    f.gravity = {0, 0, -kG};
+    f.substep = 1e-5;
+    return f;
+  }
+  // The fruit rests on it; it drops away from 5 to 10 ms (the fruit falls), then comes back 0.3 mm under the
+  // fruit's rest height and rises at 20 mm/s for 15 ms.
+  static dem::MeshMotion below(double t) {
+    dem::MeshMotion m;
+    double z = -24.0e-3;
+    if (t >= 5e-3 && t < 10e-3) {
+      z = -0.1;
+    } else if (t >= 10e-3) {
+      z = -24.3e-3 + 20e-3 * std::min(t - 10e-3, 15e-3);
+      if (t < 25e-3) m.velocity = {0, 0, 20e-3};
+    }
+    m.world_from_mesh = geometry::RigidTransform::from_translation({0, 0, z});
+    return m;
+  }
+  // Face down, out of reach until 5 ms, then 0.5 mm over the fruit; from 12 ms it comes down at 100 mm/s to 0.2 mm
+  // into the fruit's top and stays there, sliding along x at 5 mm/s.
+  static dem::MeshMotion above(double t) {
+    dem::MeshMotion m;
+    m.world_from_mesh = geometry::RigidTransform::from_axis_angle({1, 0, 0}, std::numbers::pi);
+    double x = 0.0, z = 0.1;
+    if (t >= 5e-3) z = 24.5e-3;
+    if (t >= 12e-3) {
+      z = std::max(24.5e-3 - 0.1 * (t - 12e-3), 23.8e-3);
+      x = 5e-3 * (t - 12e-3);
+      m.velocity = {5e-3, 0, z > 23.8e-3 ? -0.1 : 0.0};
+    }
+    m.world_from_mesh.translation = {x, 0, z};
+    return m;
+  }
+  SqueezedFruit() : fruit(spec()) {
+    fruit.add_kinematic_mesh(plate_mesh(), below);
+    fruit.add_kinematic_mesh(plate_mesh(), above);
+  }
+  FruitBody fruit;
+};
+
+TEST(FruitCheckpoint, ARestoredFruitStepsOnBitIdenticallyWithItsContactManifolds) {
+  auto model = one_particle({-30.5e-3, 0, 0}, 1e-3, 1000.0);
+  dem::State s = dem::State::initial(*model);
+  SqueezedFruit a;
+  a.fruit.attach_particles({0}, s);
+  s.position[0].x -= 0.1e-3;  // the anchor spring pulls
+  a.fruit.apply(*model, s, 0.0);
+  const double dt = SqueezedFruit::spec().substep;
+  advance(a.fruit, *model, s, dt, 2500);  // 25 ms: the lower plate carries the fruit up, the upper one presses
+  ASSERT_GT(a.fruit.contact_points(0), 0);
+  ASSERT_GT(a.fruit.contact_points(1), 0);
+  const std::string saved = a.fruit.checkpoint();
+
+  dem::State s_b = s;
+  SqueezedFruit b;
+  b.fruit.restore(saved, "test");
+  EXPECT_EQ(b.fruit.checkpoint(), saved);
+  EXPECT_EQ(b.fruit.attached_particles(), a.fruit.attached_particles());
+  for (int k = 0; k < 1500; ++k) {
+    advance(a.fruit, *model, s, dt, 1);
+    advance(b.fruit, *model, s_b, dt, 1);
+    ASSERT_EQ(b.fruit.position(), a.fruit.position()) << "step " << k;
+    ASSERT_EQ(b.fruit.velocity(), a.fruit.velocity()) << "step " << k;
+    ASSERT_EQ(b.fruit.angular_velocity(), a.fruit.angular_velocity()) << "step " << k;
+    ASSERT_EQ(b.fruit.stalk_force(), a.fruit.stalk_force()) << "step " << k;
+    for (int m = 0; m < 2; ++m) {
+      ASSERT_EQ(b.fruit.contact_force(m), a.fruit.contact_force(m)) << "step " << k << " mesh " << m;
+      ASSERT_EQ(b.fruit.contact_points(m), a.fruit.contact_points(m)) << "step " << k << " mesh " << m;
+    }
+  }
+  EXPECT_GT(a.fruit.contact_force(1).norm(), 0.1);
+  EXPECT_EQ(b.fruit.checkpoint(), a.fruit.checkpoint());
+}
+
+TEST(FruitCheckpoint, ARecordOfAnotherFruitIsRefused) {
+  auto model = one_particle({5, 5, 5}, 1e-3, 1000.0);
+  dem::State s = dem::State::initial(*model);
+  SqueezedFruit a;
+  a.fruit.apply(*model, s, 0.0);
+  advance(a.fruit, *model, s, 1e-5, 10);
+  const std::string saved = a.fruit.checkpoint();
+  FruitBody one_mesh(SqueezedFruit::spec());
+  one_mesh.add_kinematic_mesh(plate_mesh(), SqueezedFruit::below);
+  try {
+    one_mesh.restore(saved, "fruit.bin");
+    ADD_FAILURE() << "a fruit with another number of meshes should refuse the record";
+  } catch (const dem::StateFormatError& e) {
+    EXPECT_NE(std::string(e.what()).find("fruit.bin"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("kinematic meshes"), std::string::npos) << e.what();
+  }
+  SqueezedFruit b;
+  EXPECT_THROW(b.fruit.restore(saved.substr(0, saved.size() / 2), "fruit.bin"), dem::StateFormatError);
+}
+
+// ---- 8. validation ----
 
 void expect_invalid(const FruitSpec& spec, const std::string& key) {
   try {

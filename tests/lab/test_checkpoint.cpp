@@ -1,7 +1,7 @@
-// Checkpoint and restart of the lab protocols (lab/checkpoint.h): a bend or shear run interrupted at a checkpoint
-// mid-stroke and continued from it ends as the uninterrupted run does (state hash, curve, peaks, breaks, the whole
-// summary but wall time), on 1 and 2 threads; a checkpoint of other settings, of another protocol or damaged is
-// refused with a message naming what is wrong.
+// Checkpoint and restart of the lab protocols (lab/checkpoint.h): a bend, shear or pick run interrupted at a
+// checkpoint mid-stroke and continued from it ends as the uninterrupted run does (state hash, curve, peaks, breaks,
+// the whole summary but wall time), on 1 and 2 threads; a checkpoint of other settings, of another protocol or
+// damaged is refused with a message naming what is wrong.
 #include <gtest/gtest.h>
 #include <omp.h>
 #include <unistd.h>
@@ -14,6 +14,8 @@
 
 #include "lab/bend_test.h"
 #include "lab/checkpoint.h"
+#include "lab/design_file.h"
+#include "lab/picking.h"
 #include "lab/shear_test.h"
 
 namespace stalklab::lab {
@@ -274,6 +276,189 @@ TEST(Checkpoint, ResumeWithOtherSettingsOrAnotherProtocolOrADamagedFileIsRefused
   std::filesystem::remove_all(dir);
   e = resume_error([&] { run_bend(spec, {}, {}, resume); });
   EXPECT_NE(e.find("no checkpoint"), std::string::npos) << e;
+}
+
+// ---- pick ----
+
+// A short coarse stalk (16 mm, r 0.4 mm: 364 particles; at 0.5 mm the fruit's weight alone breaks it) hanging
+// with its fruit; a blade comes down onto an anvil at x = 10 mm from 2.5 ms and cuts it. `on_fruit`: a mirrored gripper closes on the fruit itself (Bullet contact: the pads are kinematic meshes
+// in the fruit's world, their manifolds warm-start each Bullet step); otherwise an independent gripper holds the
+// stalk at x = 4 mm (its loop reads the pads' DEM reactions).
+PickingSpec small_pick(bool on_fruit) {
+  std::string s = R"(
+[design]
+name = "small"
+[stalk]
+length_mm = 16
+particle_radius_mm = 0.4
+seed = 3
+[scenario]
+max_time_ms = 9
+observe_after_severance_ms = 1
+[fruit]
+mass_g = 100
+semi_axes_mm = [30, 24, 24]
+)";
+  s += on_fruit ? R"(
+[gripper]
+centre_mm = [-30.4, 0, 0]
+closing_axis = [0, 1, 0]
+pad_mm = [20, 3, 20]
+opening_mm = 48.4
+close_speed_mm_per_s = 200
+force_N = 5
+material = "pla"
+grips_fruit = true
+drive = "mirrored"
+)" : R"(
+[gripper]
+centre_mm = [4, 0, 0]
+closing_axis = [0, 1, 0]
+pad_mm = [5, 3, 8]
+opening_mm = 4.08
+close_speed_mm_per_s = 100
+force_N = 4
+material = "pla"
+)";
+  s += R"(
+[[tools]]
+name = "blade"
+material = "steel"
+[tools.mesh]
+generator = "straight_blade"
+width_mm = 10
+height_mm = 8
+thickness_mm = 0.5
+wedge_angle_deg = 20
+[tools.world_from_tool]
+translation_mm = [10, 0, 2.04]
+[tools.motion]
+type = "linear"
+direction = [0, 0, -1]
+speed_mm_per_s = 800
+acceleration_mm_per_s2 = inf
+delay = 0.0025
+distance_mm = 3.9
+
+[[tools]]
+name = "anvil"
+material = "steel"
+[tools.mesh]
+generator = "anvil"
+length_mm = 6
+width_mm = 12
+thickness_mm = 3
+top_z_mm = -1.84
+[tools.world_from_tool]
+translation_mm = [10, 0, 0]
+)";
+  return parse_design_toml(s, "small.toml", ".").spec;
+}
+
+nlohmann::json comparable_pick(nlohmann::json j) {
+  for (const char* key : {"wall_s", "resumed_from_step", "threads", "neighbor_rebuilds"}) j.erase(key);
+  return j;
+}
+
+void expect_same_pick(const PickingResult& full, const PickingResult& resumed, const PickingSpec& spec,
+                      const std::string& label) {
+  EXPECT_EQ(hash_text(resumed.state_hash), hash_text(full.state_hash)) << label;
+  EXPECT_EQ(resumed.steps, full.steps) << label;
+  EXPECT_EQ(resumed.series_csv(), full.series_csv()) << label;
+  ASSERT_EQ(resumed.breaks.size(), full.breaks.size()) << label;
+  for (std::size_t b = 0; b < full.breaks.size(); ++b) {
+    EXPECT_EQ(resumed.breaks[b].time, full.breaks[b].time) << label << " break " << b;
+    EXPECT_EQ(resumed.breaks[b].bond, full.breaks[b].bond) << label << " break " << b;
+  }
+  EXPECT_EQ(comparable_pick(resumed.summary(spec)), comparable_pick(full.summary(spec))) << label;
+}
+
+// Interrupted (as a kill would) at step `at`, then continued from the checkpoint, on `threads` threads.
+PickingResult pick_resumed_at(const PickingSpec& spec, std::int64_t at, int threads, const std::string& name) {
+  omp_set_num_threads(threads);
+  const auto dir = fresh_dir(name);
+  RunCheckpoints write;
+  write.policy.dir = dir;
+  write.policy.every_steps = at;
+  write.policy.after_write = [](std::int64_t) { return true; };
+  EXPECT_THROW(run_picking(spec, {}, write), RunInterrupted);
+  EXPECT_TRUE(std::filesystem::exists(dir / kCheckpointFile));
+  RunCheckpoints resume;
+  resume.resume = dir;
+  PickingResult r = run_picking(spec, {}, resume);
+  EXPECT_EQ(r.resumed_from_step, at);
+  std::filesystem::remove_all(dir);
+  return r;
+}
+
+// The gripper on the fruit: checkpoints while the fruit settles (before its body exists), once the pads hold it
+// (Bullet's manifolds warm-start every step), and mid-cut (breaks on both sides of the checkpoint).
+TEST(Checkpoint, PickWithTheGripperOnTheFruitResumedAnywhereEndsAsTheUninterruptedRun) {
+  const Threads scope(1);
+  const PickingSpec spec = small_pick(true);
+  const PickingResult full = run_picking(spec);
+  ASSERT_TRUE(full.severed);
+  ASSERT_GE(full.grip_hold_time, 0.0);
+  ASSERT_GT(full.broken_bonds, 10);
+  const auto step_at = [&](double t) { return static_cast<std::int64_t>(std::ceil(t / full.dt)); };
+  const std::int64_t settling = step_at(0.5 * spec.settle_time);
+  const std::int64_t holding = step_at(full.grip_hold_time) + 50;
+  const std::int64_t cutting = step_at(full.breaks.at(full.breaks.size() / 3).time) + 5;
+  ASSERT_LT(holding, cutting);
+  ASSERT_LT(cutting, full.steps - 100);
+  std::printf("pick on the fruit: %d particles, %lld steps, %d breaks, grip holds from %.3f ms; checkpoints at steps "
+              "%lld, %lld, %lld\n", full.particles, static_cast<long long>(full.steps), full.broken_bonds,
+              full.grip_hold_time * 1e3, static_cast<long long>(settling), static_cast<long long>(holding),
+              static_cast<long long>(cutting));
+  EXPECT_TRUE(full.summary(spec)["resumed_from_step"].is_null());
+  expect_same_pick(full, pick_resumed_at(spec, settling, 1, "pick_settle"), spec, "settling, 1 thread");
+  expect_same_pick(full, pick_resumed_at(spec, holding, 1, "pick_hold"), spec, "holding, 1 thread");
+  expect_same_pick(full, pick_resumed_at(spec, cutting, 2, "pick_cut"), spec, "cutting, 2 threads");
+}
+
+// The gripper on the stalk: its force loop reads the pads' reactions of the last force evaluation, which a
+// restarted engine has not made yet (the gripper's checkpoint carries them).
+TEST(Checkpoint, PickWithTheGripperOnTheStalkResumedMidCutEndsAsTheUninterruptedRun) {
+  const Threads scope(1);
+  const PickingSpec spec = small_pick(false);
+  const PickingResult full = run_picking(spec);
+  ASSERT_TRUE(full.severed);
+  ASSERT_GE(full.grip_hold_time, 0.0);
+  ASSERT_GT(full.broken_bonds, 10);
+  const std::int64_t at = static_cast<std::int64_t>(std::ceil(full.breaks.at(full.breaks.size() / 3).time / full.dt));
+  ASSERT_LT(at, full.steps - 100);
+  for (const int threads : {1, 2})
+    expect_same_pick(full, pick_resumed_at(spec, at, threads, "pick_stalk"), spec,
+                     "stalk grip, " + std::to_string(threads) + " threads");
+}
+
+// Checkpoints written every few hundred steps by a pick run that goes on: the run is unchanged by writing them;
+// a resume with another setting is refused naming it.
+TEST(Checkpoint, PickCheckpointsDoNotChangeTheRunAndAnotherSettingIsRefused) {
+  const Threads scope(1);
+  PickingSpec spec = small_pick(true);
+  spec.max_time = 4e-3;
+  const PickingResult plain = run_picking(spec);
+  const auto dir = fresh_dir("pick_often");
+  RunCheckpoints write;
+  write.policy.dir = dir;
+  write.policy.every_steps = plain.steps / 9;
+  int written = 0;
+  write.policy.after_write = [&](std::int64_t) { return ++written < 0; };
+  expect_same_pick(plain, run_picking(spec, {}, write), spec, "checkpointed");
+  EXPECT_GE(written, 8);
+  RunCheckpoints resume;
+  resume.resume = dir;
+  PickingSpec other = spec;
+  other.gripper->force_limit = 4.0;
+  other.tools[0].kinematics.set_time_scale(1.5);
+  std::string e = resume_error([&] { run_picking(other, {}, resume); });
+  EXPECT_NE(e.find("gripper.force_limit"), std::string::npos) << e;
+  EXPECT_NE(e.find("tools.0.motion_fingerprint"), std::string::npos) << e;
+  EXPECT_NE(e.find((dir / kCheckpointFile).string()), std::string::npos) << e;
+  e = resume_error([&] { run_bend(failing_bend(), {}, {}, resume); });
+  EXPECT_NE(e.find("not of a three_point_bending run"), std::string::npos) << e;
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -130,11 +130,12 @@ TEST(Picking, GripHoldsAtItsForceLimitAndTheFruitIsHeldOrDropped) {
 // The energy metric is the engine's per-step tool work (checked against F v t on a prescribed-force case in
 // tests/effectors/test_tool_in_engine.cpp); here: it is the moving tools' work, the fixed anvil's is zero.
 // A gripper closing on the fruit itself (Bullet soft contact between the pads and the ellipsoid): the loop holds
-// the mean grip force near its set point, and the fruit is held. The contact rings (samples from 1.8 to 11.9 N
-// about the 5 N set point) and its mean sits above the set point: +11.3 % with the scalar bond law (a CPU without
-// AVX-512; +8.8 % before severance, +16 % after), under 10 % with the AVX-512 kernel, which differs by rounding
-// only. The standard error of that mean is about 0.15 N (3 %, block averages of 5 to 40 samples), so the bias is
-// the loop's, not the sampling's; the bound, 15 %, holds it on both builds and fails a loop that does not settle.
+// the mean grip force within 5 % of its set point, the bound the grip on the stalk meets, and the fruit is held.
+// The fruit's force on the pads is a mean over each 10 us Bullet step from a contact whose damping answers the pad
+// speed at once; it has a filter of its own resolved by that step (effectors/gripper.h, "Extra reaction"), and the
+// contact's spring acts in Bullet's velocity solve (effectors/fruit.h). Before, the pads struck the fruit in
+// single-step pulses, the speed-clamped loop held the force's median at the set point and its mean sat 11-14 %
+// above it (+11.3 % with the scalar bond law, +13.6 % on an AVX-512 build); now the force stays within 1 % of it.
 TEST(Picking, AGripperOnTheFruitHoldsItThroughBulletContact) {
   std::string text = small_design(3.88, false);
   text.replace(text.find("[[tools]]"), 0, R"([gripper]
@@ -154,7 +155,7 @@ drive = "mirrored"
   const PickingResult r = run_picking(parse(text).spec);
   ASSERT_GE(r.grip_hold_time, 0.0) << "the pads never reached the set force on the fruit";
   EXPECT_GT(r.grip_hold_time, 4.5e-3);  // 1 mm to the fruit's surface at 0.2 m/s per pad
-  EXPECT_NEAR(r.grip_force_mean / 5.0, 1.0, 0.15);
+  EXPECT_NEAR(r.grip_force_mean / 5.0, 1.0, 0.05);
   ASSERT_TRUE(r.severed);
   ASSERT_TRUE(r.fruit_held.has_value());
   EXPECT_TRUE(*r.fruit_held) << "late support " << r.fruit_support_late_max << " N";
