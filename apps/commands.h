@@ -66,6 +66,7 @@ struct PickOptions {
   lab::DesignOverrides overrides;
   FrameOptions frames;
   RunPoll poll;
+  CheckpointOptions checkpoint;
 };
 inline constexpr double kQuickParticleRadius = 0.35e-3;  // [m] `--quick` stalks
 int run_pick_command(const PickOptions& opt);
