@@ -389,8 +389,9 @@ class PickingRun {
  private:
   // The vine end is held: the particles within vine_hold_length of x_hi [m] keep their (zero) velocity.
   void hold_vine(double x_hi) {
+    const std::vector<dem::Vec3>& formed = sim_.model().initial_position;  // as x_hi (a resumed State moved on)
     for (int i = 0; i < n_; ++i)
-      if (s_.position[i].x > x_hi - spec_.vine_hold_length) {
+      if (formed[i].x > x_hi - spec_.vine_hold_length) {
         s_.fixed[i] = 1;
         vine_.push_back(i);
       }
@@ -423,9 +424,12 @@ class PickingRun {
   }
 
   // The particles within fruit_attach_length of the fruit end x_lo [m], which the fruit is bonded to; its weight.
+  // From the formation positions, as x_lo: a resumed State has moved on from them (the set is the run's, not the
+  // checkpoint's).
   void find_fruit_particles(double x_lo) {
+    const std::vector<dem::Vec3>& formed = sim_.model().initial_position;
     for (int i = 0; i < n_; ++i)
-      if (s_.position[i].x < x_lo + spec_.fruit_attach_length) attached_.push_back(i);
+      if (formed[i].x < x_lo + spec_.fruit_attach_length) attached_.push_back(i);
     if (attached_.empty()) throw std::invalid_argument("picking.fruit_attach_length: no particle near the fruit end");
     res_.attached = static_cast<int>(attached_.size());
     res_.fruit_weight = spec_.fruit.mass * spec_.gravity;

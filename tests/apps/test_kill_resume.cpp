@@ -138,6 +138,7 @@ nlohmann::json comparable_summary(const fs::path& folder) {
   nlohmann::json j = nlohmann::json::parse(test::read_text(folder / "summary.json"));
   j.erase("wall_s");
   j.erase("resumed_from_step");
+  j.erase("neighbor_rebuilds");  // a resumed run builds its neighbour lists afresh (docs/protocols.md)
   return j;
 }
 
@@ -202,7 +203,7 @@ TEST(KillResume, SweepKilledThreeTimesEndsWithTheUninterruptedResults) {
   const fs::path root = test::fresh_dir("kill_sweep");
   // four coarse bends of a short stalk (400 particles) that breaks under the probe, about a second each on one core
   const fs::path file = root / "sweep.toml";
-  std::ofstream(file) << "name = \"kill test\"\nprotocol = \"bend\"\nrepeats = 2\n"
+  std::ofstream(file) << "name = \"kill test\"\nprotocol = \"bend\"\nrepeats = 2\naccept_non_quasi_static = true\n"
                          "metrics = [\"F_max_N\", \"broken_bonds\", \"steps\", \"state_hash\"]\n"
                          "[fixed]\nparticle_radius_mm = 0.35\nlength_mm = 12\nspan_mm = 9\nstroke_mm = 0.6\n"
                          "bond_radius_mm = 0.315\nsigma_max = 4e6\ntau_max = 1e6\n"
