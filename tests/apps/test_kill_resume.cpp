@@ -159,12 +159,12 @@ bool any_checkpoint(const fs::path& dir) {
 
 // Runs `args` (which write into `out`) and kills it with SIGKILL three times: the first kill at a pseudo-random
 // moment after the start, each later one at a pseudo-random moment after its start (and, where `after_checkpoint`,
-// after a checkpoint exists in `runs`, so that a kill falls inside a run that can continue). After each kill the
+// within 50 ms of a checkpoint existing in `runs`, so that a kill falls inside a run that can continue). After each kill the
 // command's runs must be gone and `csv` (where it exists) whole. Returns how many kills hit a running command.
 int kill_three_times(const std::vector<std::string>& args, const fs::path& out, const fs::path& runs,
                      const fs::path& csv, std::size_t key_cells, bool after_checkpoint, unsigned seed) {
   std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> delay(0.2, 1.2);
+  std::uniform_real_distribution<double> delay(0.2, 1.2), soon(0.0, 1.0);
   int kills = 0;
   for (int k = 0; k < 3; ++k) {
     const fs::path log = out.string() + ".kill" + std::to_string(k) + ".log";
@@ -176,8 +176,11 @@ int kill_three_times(const std::vector<std::string>& args, const fs::path& out, 
       while (!any_checkpoint(runs) && clock_type::now() - start < std::chrono::seconds(60) && !(done = ended(pid, code)))
         std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
+    // After a checkpoint appeared, the kill follows within 50 ms, while that run is still unfinished (runs take a
+    // second or more): a later random delay let the run finish first on a loaded machine, and nothing continued.
+    const double wait_s = after_checkpoint && k > 0 ? 0.05 * soon(rng) : delay(rng);
     const auto at = clock_type::now() + std::chrono::duration_cast<clock_type::duration>(
-                                            std::chrono::duration<double>(delay(rng)));
+                                            std::chrono::duration<double>(wait_s));
     while (!done && clock_type::now() < at) {
       done = ended(pid, code);
       if (!done) std::this_thread::sleep_for(std::chrono::milliseconds(5));
