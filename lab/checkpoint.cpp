@@ -5,28 +5,10 @@
 #include <sstream>
 
 #include "common/atomic_file.h"
+#include "common/fnv.h"
 
 namespace stalklab::lab {
 namespace {
-
-// FNV-1a, field by field (no struct padding enters).
-struct Fnv {
-  std::uint64_t h = 1469598103934665603ull;
-  template <class T>
-  void add(const T& v) {
-    static_assert(std::is_trivially_copyable_v<T>);
-    const auto* p = reinterpret_cast<const unsigned char*>(&v);
-    for (std::size_t k = 0; k < sizeof(T); ++k) {
-      h ^= p[k];
-      h *= 1099511628211ull;
-    }
-  }
-  template <class T>
-  void add_all(const std::vector<T>& v) {
-    add<std::uint64_t>(v.size());
-    for (const T& x : v) add(x);
-  }
-};
 
 void write_break(dem::ByteWriter& w, const dem::BreakEvent& b) {
   w.value(b.time);
@@ -123,7 +105,7 @@ nlohmann::json stalk_settings_json(const dem::StalkSpec& s) {
 }
 
 std::uint64_t model_fingerprint(const dem::Model& m) {
-  Fnv f;
+  Fnv1a f;
   f.add_all(m.radius);
   f.add_all(m.mass);
   f.add_all(m.inertia);

@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "lab/shear_test.h"
+#include "common/fnv.h"
 #include "common/units.h"
 
 namespace stalklab::lab {
@@ -75,18 +76,9 @@ nlohmann::json tool_material_json(const effectors::ToolMaterial& m) {
           {"stalk_contact", m.stalk_contact ? interaction_json(*m.stalk_contact) : nlohmann::json()}};
 }
 
-// FNV-1a over doubles and integers, for the fingerprints of a tool's mesh and motion.
-struct Fingerprint {
-  std::uint64_t h = 1469598103934665603ull;
-  template <class T>
-  void add(const T& v) {
-    static_assert(std::is_trivially_copyable_v<T>);
-    const auto* p = reinterpret_cast<const unsigned char*>(&v);
-    for (std::size_t k = 0; k < sizeof(T); ++k) {
-      h ^= p[k];
-      h *= 1099511628211ull;
-    }
-  }
+// FNV-1a (common/fnv.h) with Eigen vectors by component, for the fingerprints of a tool's mesh and motion.
+struct Fingerprint : Fnv1a {
+  using Fnv1a::add;
   void add(const Eigen::Vector3d& v) {
     for (int i = 0; i < 3; ++i) add(v[i]);
   }
