@@ -19,42 +19,19 @@
 #include <nlohmann/json.hpp>
 
 #include "tests/apps/test_files.h"
+#include "tests/apps/test_process.h"
 
 namespace stalklab {
 namespace {
 namespace fs = std::filesystem;
+using test::run;
+using test::spawn;
 
 // A short coarse stalk that fails under the probe; the whole stroke, a few seconds on one core.
 const std::vector<std::string> kBendArgs = {
     "--particle-radius-mm", "0.3", "--length-mm", "12", "--span-mm", "9", "--stroke-mm", "1.2",
     "--speed-mm-per-s", "1000", "--bond-radius-mm", "0.27", "--sigma-max", "4e6", "--tau-max", "1e6",
     "--full-stroke"};
-
-// Starts `stalklab ARGS` with its output in `log`; returns its process id.
-pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd >= 0) {
-      ::dup2(fd, 1);
-      ::dup2(fd, 2);
-    }
-    std::vector<char*> argv = {const_cast<char*>(STALKLAB_EXE)};
-    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    ::execv(STALKLAB_EXE, argv.data());
-    ::_exit(127);
-  }
-  return pid;
-}
-
-// Runs `stalklab ARGS` to its end; returns its exit code (-1 for a signal).
-int run(const std::vector<std::string>& args, const fs::path& log) {
-  const pid_t pid = spawn(args, log);
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
 
 std::vector<std::string> with(std::vector<std::string> args, const std::vector<std::string>& more) {
   args.insert(args.end(), more.begin(), more.end());

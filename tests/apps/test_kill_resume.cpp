@@ -28,40 +28,17 @@
 #include <nlohmann/json.hpp>
 
 #include "tests/apps/test_files.h"
+#include "tests/apps/test_process.h"
 
 namespace stalklab {
 namespace {
 namespace fs = std::filesystem;
 using clock_type = std::chrono::steady_clock;
+using test::run;
+using test::spawn;
+using test::wait_for;
 
 const fs::path kSource = STALKLAB_SOURCE_DIR;
-
-// Starts `stalklab ARGS` with its output in `log`; returns its process id.
-pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd >= 0) {
-      ::dup2(fd, 1);
-      ::dup2(fd, 2);
-    }
-    std::vector<char*> argv = {const_cast<char*>(STALKLAB_EXE)};
-    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    ::execv(STALKLAB_EXE, argv.data());
-    ::_exit(127);
-  }
-  return pid;
-}
-
-// Waits for `pid`; its exit code, or -1 for a signal.
-int wait_for(pid_t pid) {
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
-int run(const std::vector<std::string>& args, const fs::path& log) { return wait_for(spawn(args, log)); }
 
 // Whether `pid` has ended (reaped when it has).
 bool ended(pid_t pid, int& code) {
