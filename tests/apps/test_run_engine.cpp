@@ -121,7 +121,9 @@ TEST(RunEngine, LocalEngineContinuesARunWhoseFolderHoldsACheckpoint) {
   // a dry run with a run to do prints it and stops
   fs::remove(a / "summary.json");
   EXPECT_THROW(make_run_executor(o, root / "slurm", "test")->run(jobs), DryRunStop);
-  EXPECT_EQ(test::read_text(root / "calls.txt"), "fresh 0.5\nresume 0.5\n");  // the dry runs ran nothing
+  // the dry runs ran nothing: the two real runs (in either order, they ran at once) are the only calls
+  const std::string calls = test::read_text(root / "calls.txt");
+  EXPECT_TRUE(calls == "fresh 0.5\nresume 0.5\n" || calls == "resume 0.5\nfresh 0.5\n") << calls;
 
   o.engine = "cloud";
   EXPECT_THROW(make_run_executor(o, root / "slurm", "test"), std::invalid_argument);
