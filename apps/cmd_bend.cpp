@@ -31,14 +31,14 @@ std::string curve_csv(const lab::BendResult& r) {
 
 lab::BendResult run_one(const lab::BendSpec& spec, const char* label, const RunPoll& poll,
                         const lab::StepObserver& on_step = {},
-                        const lab::RunCheckpoints& checkpoints = {}) {
+                        const lab::RunCheckpoints& checkpoints = {}, const lab::StalkObserver& on_stalk = {}) {
   std::printf("%s (%s rig): probe %.3f m/s (ramped over the first %.2f mm), stroke %.1f mm, mass scaling x%g, "
               "local damping %.2f, bond torque feedback %s\n",
               label, lab::to_string(spec.geometry), spec.probe_speed, spec.effective_ramp() * 1e3, spec.stroke * 1e3, spec.stalk.density_scale,
               spec.local_damping, spec.bond_torque_feedback ? "on" : "off");
   std::fflush(stdout);
   return lab::run_bend(spec, [&](double f, const lab::BendResult& r) { print_progress(f, r); },
-                       with_poll(on_step, poll), checkpoints);
+                       with_poll(on_step, poll), checkpoints, on_stalk);
 }
 
 }  // namespace
@@ -50,10 +50,10 @@ int run_bend_command(const BendOptions& opt) {
   ensure_directory(out);
   if (prepare_checkpointed_run(out, "bend", opt.checkpoint)) return 0;
   const lab::BendSpec& spec = opt.spec;
-  print_stalk(spec.stalk, opt.stalk_source);
+  const auto stalk_line = [&](const dem::StalkModel& built) { print_stalk(spec.stalk, built, opt.stalk_source); };
   RunFrames frames(opt.out, opt.frames, spec.stroke, "three-point bending");
   const lab::BendResult r =
-      run_one(spec, "three-point bending", opt.poll, frames.observer(), run_checkpoints(out, opt.checkpoint));
+      run_one(spec, "three-point bending", opt.poll, frames.observer(), run_checkpoints(out, opt.checkpoint), stalk_line);
   frames.finish();
   if (r.resumed_from_step >= 0)
     std::printf("continued from the checkpoint at stroke step %lld\n", static_cast<long long>(r.resumed_from_step));

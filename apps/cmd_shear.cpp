@@ -27,7 +27,7 @@ std::string curve_csv(const lab::ShearResult& r) {
 
 lab::ShearResult run_one(const lab::ShearSpec& spec, const char* label, const RunPoll& poll,
                          const lab::StepObserver& on_step = {},
-                         const lab::RunCheckpoints& checkpoints = {}) {
+                         const lab::RunCheckpoints& checkpoints = {}, const lab::StalkObserver& on_stalk = {}) {
   std::printf("%s: blade %.3f m/s (ramped over the first %.2f mm), stroke %.1f mm, wedge %.0f deg, thickness "
               "%.2f mm, mass scaling x%g, local damping %.2f, bond torque feedback %s\n",
               label, spec.blade_speed, spec.effective_ramp() * 1e3, spec.stroke * 1e3,
@@ -42,6 +42,7 @@ lab::ShearResult run_one(const lab::ShearSpec& spec, const char* label, const Ru
     print_stroke_progress(f, travel, force, r.broken_bonds, r.wall_s, cut);
   };
   obs.step = with_poll(on_step, poll);
+  obs.stalk = on_stalk;
   return lab::run_shear(spec, obs, checkpoints);
 }
 
@@ -54,10 +55,10 @@ int run_shear_command(const ShearOptions& opt) {
   ensure_directory(out);
   if (prepare_checkpointed_run(out, "shear", opt.checkpoint)) return 0;
   const lab::ShearSpec& spec = opt.spec;
-  print_stalk(spec.stalk, opt.stalk_source);
+  const auto stalk_line = [&](const dem::StalkModel& built) { print_stalk(spec.stalk, built, opt.stalk_source); };
   RunFrames frames(opt.out, opt.frames, spec.stroke, "shear test");
   const lab::ShearResult r =
-      run_one(spec, "shear test", opt.poll, frames.observer(), run_checkpoints(out, opt.checkpoint));
+      run_one(spec, "shear test", opt.poll, frames.observer(), run_checkpoints(out, opt.checkpoint), stalk_line);
   frames.finish();
   if (r.resumed_from_step >= 0)
     std::printf("continued from the checkpoint at stroke step %lld\n", static_cast<long long>(r.resumed_from_step));

@@ -22,8 +22,7 @@ void print_stroke_progress(double fraction, double travel_m, double force_n, int
   std::fputs(text.c_str(), stderr);
 }
 
-void print_stalk(const dem::StalkSpec& s, const std::string& source) {
-  const dem::StalkModel stalk = dem::build_stalk(s);
+void print_stalk(const dem::StalkSpec& s, const dem::StalkModel& stalk, const std::string& source) {
   std::printf("stalk: D %.2f mm, L %.2f mm, r %.3f mm %s packing (seed %llu): %s\n", s.diameter * 1e3, s.length * 1e3,
               s.particle_radius * 1e3, dem::to_string(s.packing), static_cast<unsigned long long>(s.seed),
               stalk.stats.describe().c_str());

@@ -21,9 +21,9 @@ namespace stalklab::app {
 // Progress on stderr: a bar rewritten in place on a terminal, a plain line every tenth elsewhere (progress_text).
 void print_stroke_progress(double fraction, double travel_m, double force_n, int broken_bonds, double wall_s,
                            const char* extra = "");
-// The stalk line printed before a run: size, packing and the builder's statistics.
-// The stalk's line (sizes, packing, counts) and where its parameters came from.
-void print_stalk(const dem::StalkSpec& stalk, const std::string& source);
+// The stalk's line printed before a run (sizes, packing, the builder's counts of `built`) and where its parameters
+// came from.
+void print_stalk(const dem::StalkSpec& stalk, const dem::StalkModel& built, const std::string& source);
 // After a run: the time step and its terms, steps, threads, wall time and the quasi-static check (kinetic/work up
 // to the peak against lab::kQuasiStaticBound, and over the whole run).
 void print_run_stats(double dt, const dem::TimeStepReport& time_step, long long steps, int threads, double wall_s,

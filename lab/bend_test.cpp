@@ -95,10 +95,11 @@ void decode_bend_recorder(const std::string& bytes, const std::string& source, B
 }  // namespace
 
 BendResult run_bend(const BendSpec& spec, const BendProgress& progress, const StepObserver& on_step,
-                    const RunCheckpoints& checkpoints) {
+                    const RunCheckpoints& checkpoints, const StalkObserver& on_stalk) {
   spec.validate();
   const auto t0 = std::chrono::steady_clock::now();
   const dem::StalkModel stalk = dem::build_stalk(spec.elastic_contacts ? with_elastic_contacts(spec.stalk) : spec.stalk);
+  if (on_stalk) on_stalk(stalk);
   dem::SimulationSettings set;
   set.dt = spec.dt;
   set.gravity = {0.0, 0.0, -9.81};

@@ -115,6 +115,6 @@ using BendProgress = std::function<void(double, const BendResult&)>;
 // checkpoint (refused, CheckpointError, when its settings or stalk differ from `spec`); a continued run's result
 // equals the uninterrupted run's but for wall_s and resumed_from_step. `on_step` sees only the steps it runs.
 BendResult run_bend(const BendSpec& spec, const BendProgress& progress = {}, const StepObserver& on_step = {},
-                    const RunCheckpoints& checkpoints = {});
+                    const RunCheckpoints& checkpoints = {}, const StalkObserver& on_stalk = {});
 
 }  // namespace stalklab::lab

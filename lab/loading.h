@@ -91,6 +91,9 @@ struct StrokeDriver {
 // Called after every step with the time since the start of the stroke [s], the tool travel [m] and whether it was
 // the last step (frames, snapshots). Must be cheap when it has nothing to do.
 using StepObserver = std::function<void(const dem::Simulation&, double time_s, double travel_m, bool last)>;
+// Called once with the stalk a run built, before its stroke (the command line prints its line from it, so that a
+// run builds its stalk once).
+using StalkObserver = std::function<void(const dem::StalkModel&)>;
 
 struct StrokeCheckpointing;  // lab/checkpoint.h
 

@@ -188,6 +188,7 @@ ShearResult run_shear(const ShearSpec& spec, const ShearObserver& observer, cons
   spec.validate();
   const auto t0 = std::chrono::steady_clock::now();
   const dem::StalkModel stalk = dem::build_stalk(spec.elastic_contacts ? with_elastic_contacts(spec.stalk) : spec.stalk);
+  if (observer.stalk) observer.stalk(stalk);
   dem::SimulationSettings set;
   set.dt = spec.dt;
   set.gravity = {0.0, 0.0, -9.81};

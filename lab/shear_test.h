@@ -119,6 +119,7 @@ struct ShearObserver {
   std::function<void(double fraction, const ShearResult&)> progress;   // about 100 times
   std::function<void(const dem::Simulation&, double travel)> sample;  // at every curve point
   StepObserver step;                                                  // after every step
+  StalkObserver stalk;                                                // once, the stalk built, before the stroke
 };
 
 // With `checkpoints` (lab/checkpoint.h): writes checkpoints as its policy says, or continues the run of a
