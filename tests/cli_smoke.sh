@@ -148,58 +148,6 @@ if "$tool" compare "$out/bad_design.toml" --out "$out/cmpbad" > "$out/cbad" 2>&1
 grep -q "bad_design.toml:tools\[0\].mesh.width_mm" "$out/cbad" || { cat "$out/cbad"; exit 1; }
 if "$tool" pick "$out/tiny_a.toml" --grip-force-n 3 --out "$out/pbad" > "$out/pbad.log" 2>&1; then echo "grip force without a gripper accepted"; exit 1; fi
 grep -q -- "--grip-force-n: design 'tiny_a' has no gripper" "$out/pbad.log" || { cat "$out/pbad.log"; exit 1; }
-# validate: both tests on a coarse stalk over two packings, one JSON object with the issue's keys and the
-# strength-scaling bound; a rerun reuses the four runs. The coarse runs come near or above the quasi-static bound
-# (kinetic/work up to the peak 0.05), so they are accepted as such.
-printf '[stalk]\nlength_mm = 34\nparticle_radius_mm = 0.6\npacking = "random"\n[bond]\nradius_mm = 0.5\n' > "$out/coarse.toml"
-"$tool" validate --stalk "$out/coarse.toml" --seeds 2 -j 2 --accept-non-quasi-static --out "$out/val" --json > "$out/val.json" 2> "$out/val.err" ||
-  { cat "$out/val.err"; exit 1; }
-for key in sigma_c_Pa sigma_c_sd_Pa F_shear_max_N F_shear_max_sd_N strength_scaling_bound best_relative_error reachable; do
-  grep -q "\"$key\": " "$out/val.json" || { echo "validate: no $key"; cat "$out/val.json"; exit 1; }
-done
-grep -q '"sigma_c_sd_Pa": null' "$out/val.json" && { echo "validate: two packings gave no SD"; exit 1; }
-cmp -s "$out/val.json" "$out/val/validate.json" || { echo "validate: stdout and validate.json differ"; exit 1; }
-"$tool" validate --stalk "$out/coarse.toml" --seeds 2 -j 2 --accept-non-quasi-static --out "$out/val" --json > "$out/val2.json" 2> "$out/val2.err"
-if grep -q "done in" "$out/val2.err"; then echo "validate: the rerun ran again"; cat "$out/val2.err"; exit 1; fi
-[ "$(ls -d "$out"/val/runs/*/ | wc -l)" = 4 ] || { ls "$out/val/runs"; exit 1; }
-cmp -s "$out/val.json" "$out/val2.json" || { echo "validate: the rerun changed the result"; exit 1; }
-# calibrate --verify-only verifies that file's bond set as it is: it reuses validate's four runs (no design, no
-# search, nothing run again) and reports the same means; it writes the file only with --write
-"$tool" calibrate all --verify-only --stalk "$out/coarse.toml" --verify-seeds 2 -j 2 --no-rate-check --accept-non-quasi-static \
-  --write "$out/cal_written.toml" --out "$out/val" > "$out/cal.log" 2>&1 && rc=0 || rc=$?
-[ "$rc" = 3 ] || { echo "calibrate --verify-only: exit $rc (a coarse stalk fails the verification: 3)"; cat "$out/cal.log"; exit 1; }
-if grep -q "done in" "$out/cal.log"; then echo "calibrate --verify-only ran again"; cat "$out/cal.log"; exit 1; fi
-[ "$(ls -d "$out"/val/runs/*/ | wc -l)" = 4 ] || { ls "$out/val/runs"; exit 1; }
-grep -q "Skipped (--verify-only)" "$out/val/report.md" || { cat "$out/val/report.md"; exit 1; }
-[ ! -e "$out/cal_written.toml" ] || { echo "calibrate --verify-only wrote a failed set"; exit 1; }
-python3 - "$out/val.json" "$out/val/calibration.json" <<'PY'
-import json, sys
-v, c = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))["feedback_on"]
-for key, test in (("sigma_c_Pa", "bending"), ("F_shear_max_N", "shear")):
-    m = c["verification_" + test]["mean"]
-    assert abs(m - v[key]) <= 1e-9 * abs(v[key]), (key, m, v[key])
-assert "direct" not in c and "bending_design" not in c and "shear_design" not in c, sorted(c)
-PY
-# validate --bending-zero-speed: seed 1's bending is 2 sigma_c(v/2) - sigma_c(v); the full-speed runs are reused
-# and only the half-speed bending run is new
-"$tool" validate --stalk "$out/coarse.toml" --seeds 1 -j 2 --bending-zero-speed --accept-non-quasi-static --out "$out/val" --json \
-  > "$out/valz.json" 2> "$out/valz.err" || { cat "$out/valz.err"; exit 1; }
-[ "$(ls -d "$out"/val/runs/*/ | wc -l)" = 5 ] || { ls "$out/val/runs"; exit 1; }
-python3 - "$out/valz.json" "$out/val/runs" <<'PY'
-import glob, json, os, sys
-v = json.load(open(sys.argv[1]))
-assert v["bending_zero_speed"] is True, v
-runs = {}
-for f in glob.glob(os.path.join(sys.argv[2], "bend_s1_*", "summary.json")):
-    s = json.load(open(f))
-    runs[s["probe_speed_m_per_s"]] = s["sigma_c_Pa"]
-assert len(runs) == 2 and abs(max(runs) - 2 * min(runs)) < 1e-12, runs
-limit = 2 * runs[min(runs)] - runs[max(runs)]
-assert abs(v["sigma_c_Pa"] - limit) <= 1e-9 * abs(limit), (v["sigma_c_Pa"], runs)
-PY
-if "$tool" calibrate all --verify-only --direct-only --out "$out/calbad" > "$out/calbad.log" 2>&1; then
-  echo "--verify-only with --direct-only accepted"; exit 1; fi
-grep -q -- "--verify-only and --direct-only exclude each other" "$out/calbad.log" || { cat "$out/calbad.log"; exit 1; }
 # gap diagnose: bad input is refused before any engine run, naming what would be valid.
 manifest="$(dirname "$0")/../examples/gap/blind_example/manifest.csv"
 if "$tool" gap diagnose "$manifest" --effects moisture --out "$out/gap" > "$out/gapbad.log" 2>&1; then

@@ -11,7 +11,7 @@ target_compile_definitions(test_slurm_cluster PRIVATE STALKLAB_EXE="$<TARGET_FIL
                            STALKLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_slurm_cluster stalklab)
 gtest_discover_tests(test_slurm_cluster DISCOVERY_MODE PRE_TEST WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-                     PROPERTIES LABELS slurm TIMEOUT 300 RESOURCE_LOCK slurm_local ENVIRONMENT OMP_WAIT_POLICY=passive)
+                     PROPERTIES LABELS slurm TIMEOUT 300 RESOURCE_LOCK slurm_local ENVIRONMENT "${STALKLAB_GTEST_ENV}")
 
 # `stalklab bend` killed with SIGKILL after its first checkpoint and continued with --resume (about 10 s).
 add_executable(test_checkpoint_cli test_checkpoint_cli.cpp)
@@ -21,7 +21,7 @@ target_compile_definitions(test_checkpoint_cli PRIVATE STALKLAB_EXE="$<TARGET_FI
                            STALKLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_checkpoint_cli stalklab)
 gtest_discover_tests(test_checkpoint_cli DISCOVERY_MODE PRE_TEST WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-                     PROPERTIES LABELS fast TIMEOUT 300 ENVIRONMENT OMP_WAIT_POLICY=passive)
+                     PROPERTIES LABELS fast TIMEOUT 300 ENVIRONMENT "${STALKLAB_GTEST_ENV}")
 
 # A sweep and a compare killed with SIGKILL three times and run again end with the uninterrupted results (about
 # 40 s on a busy 2-core machine, 19 s of CPU).
@@ -32,4 +32,4 @@ target_compile_definitions(test_kill_resume PRIVATE STALKLAB_EXE="$<TARGET_FILE:
                            STALKLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_kill_resume stalklab)
 gtest_discover_tests(test_kill_resume DISCOVERY_MODE PRE_TEST WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-                     PROPERTIES LABELS fast TIMEOUT 300 ENVIRONMENT OMP_WAIT_POLICY=passive)
+                     PROPERTIES LABELS fast TIMEOUT 300 ENVIRONMENT "${STALKLAB_GTEST_ENV}")

@@ -10,8 +10,8 @@ stalklab_add_test(test_dem_determinism SOURCES test_determinism.cpp LIBS stalkla
 # The pinned state hash, checked in every build against the portable copy of the engine (dem/CMakeLists.txt).
 if(TARGET stalklab_dem_portable)
   add_executable(test_dem_determinism_portable test_determinism.cpp)
-  target_link_libraries(test_dem_determinism_portable PRIVATE stalklab_dem_portable GTest::gtest_main)
+  target_link_libraries(test_dem_determinism_portable PRIVATE stalklab_dem_portable stalklab_test_main)
   gtest_discover_tests(test_dem_determinism_portable DISCOVERY_MODE PRE_TEST TEST_PREFIX "portable_build."
-                       PROPERTIES LABELS fast WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+                       PROPERTIES LABELS fast ENVIRONMENT "${STALKLAB_GTEST_ENV}" WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 endif()
 stalklab_add_test(test_dem_state_io SOURCES test_state_io.cpp LIBS stalklab::dem stalklab::geometry)

@@ -5,9 +5,9 @@ stalklab_add_test(test_lab_shear SOURCES test_shear.cpp LIBS stalklab::lab)
 # Checkpoint and restart: runs on 2 threads wait passively, so that a busy 2-core machine (the suite running
 # beside other work) does not spin them (22 s instead of 5 s for the bending test; the results are the same).
 add_executable(test_lab_checkpoint test_checkpoint.cpp)
-target_link_libraries(test_lab_checkpoint PRIVATE stalklab::lab stalklab::options GTest::gtest_main)
+target_link_libraries(test_lab_checkpoint PRIVATE stalklab::lab stalklab::options stalklab_test_main)
 gtest_discover_tests(test_lab_checkpoint DISCOVERY_MODE PRE_TEST WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-                     PROPERTIES LABELS fast ENVIRONMENT OMP_WAIT_POLICY=passive)
+                     PROPERTIES LABELS fast ENVIRONMENT "${STALKLAB_GTEST_ENV}")
 stalklab_add_test(test_lab_crosscheck SOURCES test_crosscheck.cpp LIBS stalklab::lab)
 stalklab_add_test(test_lab_calibration SOURCES test_calibration.cpp LIBS stalklab::lab)
 stalklab_add_test(test_lab_calibration_workflow SOURCES test_calibration_workflow.cpp LIBS stalklab::lab)

@@ -30,6 +30,6 @@ if(STALKLAB_PYTHON3)
   add_test(NAME RenderVtk.ReadBackByPythonAndVtk
            COMMAND ${STALKLAB_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/check_vtk.py $<TARGET_FILE:render_vtk_sample>
                    ${CMAKE_CURRENT_BINARY_DIR}/vtk_sample)
-  set_tests_properties(RenderVtk.ReadBackByPythonAndVtk PROPERTIES LABELS fast)
+  set_tests_properties(RenderVtk.ReadBackByPythonAndVtk PROPERTIES LABELS fast ENVIRONMENT "${STALKLAB_TEST_ENV}")
 endif()
 target_compile_definitions(test_render_gl PRIVATE STALKLAB_TEST_HAVE_OSMESA=$<BOOL:${STALKLAB_WITH_OSMESA}>)
