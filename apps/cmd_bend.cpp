@@ -8,6 +8,7 @@
 #include "apps/commands.h"
 #include "apps/output.h"
 #include "apps/protocol_output.h"
+#include "apps/stop_signals.h"
 
 namespace stalklab::app {
 namespace fs = std::filesystem;
@@ -52,8 +53,11 @@ int run_bend_command(const BendOptions& opt) {
   const lab::BendSpec& spec = opt.spec;
   const auto stalk_line = [&](const dem::StalkModel& built) { print_stalk(spec.stalk, built, opt.stalk_source); };
   RunFrames frames(opt.out, opt.frames, spec.stroke, "three-point bending");
-  const lab::BendResult r =
-      run_one(spec, "three-point bending", opt.poll, frames.observer(), run_checkpoints(out, opt.checkpoint), stalk_line);
+  const lab::BendResult r = [&] {
+    const StopSignals signals(opt.checkpoint.save_on_signal);  // the main run only: the checks after it restart
+    return run_one(spec, "three-point bending", opt.poll, frames.observer(), run_checkpoints(out, opt.checkpoint, signals.flag()),
+                   stalk_line);
+  }();
   frames.finish();
   if (r.resumed_from_step >= 0)
     std::printf("continued from the checkpoint at stroke step %lld\n", static_cast<long long>(r.resumed_from_step));

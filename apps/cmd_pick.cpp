@@ -15,6 +15,7 @@
 #include "apps/output.h"
 #include "apps/process_pool.h"
 #include "apps/protocol_output.h"
+#include "apps/stop_signals.h"
 #include "lab/design_file.h"
 #include "lab/picking.h"
 #include "render/frame_recorder.h"
@@ -120,7 +121,10 @@ int run_pick_command(const PickOptions& opt) {
     };
   }
   std::fflush(stdout);
-  const lab::PickingResult r = lab::run_picking(spec, obs, run_checkpoints(out, opt.checkpoint));
+  const lab::PickingResult r = [&] {
+    const StopSignals signals(opt.checkpoint.save_on_signal);
+    return lab::run_picking(spec, obs, run_checkpoints(out, opt.checkpoint, signals.flag()));
+  }();
   std::fprintf(stderr, "\n");
   if (r.resumed_from_step >= 0)
     std::printf("continued from the checkpoint at step %lld\n", static_cast<long long>(r.resumed_from_step));

@@ -9,6 +9,7 @@
 #include "apps/commands.h"
 #include "apps/output.h"
 #include "apps/protocol_output.h"
+#include "apps/stop_signals.h"
 #include "common/units.h"
 
 namespace stalklab::app {
@@ -57,8 +58,11 @@ int run_shear_command(const ShearOptions& opt) {
   const lab::ShearSpec& spec = opt.spec;
   const auto stalk_line = [&](const dem::StalkModel& built) { print_stalk(spec.stalk, built, opt.stalk_source); };
   RunFrames frames(opt.out, opt.frames, spec.stroke, "shear test");
-  const lab::ShearResult r =
-      run_one(spec, "shear test", opt.poll, frames.observer(), run_checkpoints(out, opt.checkpoint), stalk_line);
+  const lab::ShearResult r = [&] {
+    const StopSignals signals(opt.checkpoint.save_on_signal);  // the main run only: the checks after it restart
+    return run_one(spec, "shear test", opt.poll, frames.observer(), run_checkpoints(out, opt.checkpoint, signals.flag()),
+                   stalk_line);
+  }();
   frames.finish();
   if (r.resumed_from_step >= 0)
     std::printf("continued from the checkpoint at stroke step %lld\n", static_cast<long long>(r.resumed_from_step));

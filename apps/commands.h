@@ -23,6 +23,9 @@ struct CheckpointOptions {
   double every_s = 0.0;                   // > 0: a checkpoint this often [s of wall time]
   std::string resume;                     // a run folder to continue from its checkpoint (OUT is that folder)
   std::vector<std::string> args;          // the run's options as given (`--name=value`), for OUT/options.json
+  // Not an option: SIGTERM and SIGINT stop the run with a last checkpoint (apps/stop_signals.h). The command line
+  // sets it; programs that embed the commands and handle signals themselves (the Python module) leave it off.
+  bool save_on_signal = false;
 };
 
 // A hook of programs that embed the commands (the Python module, python/): called from a run's per-step observer
@@ -30,6 +33,16 @@ struct CheckpointOptions {
 // exception leaves the command. It only reads the clock and looks for a request to stop: results are bit-identical
 // with and without it. Empty (the command line): never called.
 using RunPoll = std::function<void()>;
+
+// Whether a checkpoint covers all a run command does: not with its reruns (--check-rate, --check-mass-scaling) or
+// frames, which a resume does not restore (the command line refuses --checkpoint-every-s and --resume with them).
+template <class Options>
+bool checkpoints_cover(const Options& o) {
+  if constexpr (requires { o.check_rate; }) {
+    if (o.check_rate || o.check_mass_scaling) return false;
+  }
+  return !o.frames.enabled();
+}
 
 struct BendOptions {
   lab::BendSpec spec;

@@ -139,15 +139,18 @@ int main(int argc, char** argv) {
 
   try {
     if (cmd_bend->parsed()) {
-      const app::BendOptions o = app::to_bend_options(bend);
+      app::BendOptions o = app::to_bend_options(bend);
+      o.checkpoint.save_on_signal = app::checkpoints_cover(o);  // SIGTERM, SIGINT: a last checkpoint
       return app::run_reporting_instability(o.out, "bend", [&] { return app::run_bend_command(o); });
     }
     if (cmd_shear->parsed()) {
-      const app::ShearOptions o = app::to_shear_options(shear);
+      app::ShearOptions o = app::to_shear_options(shear);
+      o.checkpoint.save_on_signal = app::checkpoints_cover(o);  // SIGTERM, SIGINT: a last checkpoint
       return app::run_reporting_instability(o.out, "shear", [&] { return app::run_shear_command(o); });
     }
     if (cmd_pick->parsed()) {
-      const app::PickOptions o = app::to_pick_options(pick);
+      app::PickOptions o = app::to_pick_options(pick);
+      o.checkpoint.save_on_signal = app::checkpoints_cover(o);  // SIGTERM, SIGINT: a last checkpoint
       return app::run_reporting_instability(o.out, "pick", [&] { return app::run_pick_command(o); });
     }
     if (cmd_compare->parsed()) return app::run_compare_command(compare);

@@ -1,10 +1,12 @@
 #include "apps/protocol_output.h"
 
+#include <csignal>
 #include <cstdio>
 #include <sstream>
 
 #include "apps/output.h"
 #include "dem/health.h"
+#include "lab/checkpoint.h"
 #include "dem/constants.h"
 #include "common/units.h"
 
@@ -138,14 +140,23 @@ int run_reporting_instability(const std::filesystem::path& out, const std::strin
     write_file_atomic(out / "summary.json", j.dump(2) + "\n");
     std::fprintf(stderr, "wrote %s\n", (out / "summary.json").string().c_str());
     return kExitUnstable;
+  } catch (const lab::RunInterrupted& e) {
+    if (e.signal() == 0) throw;
+    const char* name = e.signal() == SIGTERM ? "SIGTERM" : e.signal() == SIGINT ? "SIGINT" : "a signal";
+    std::fprintf(stderr, "\nstalklab %s: stopped by %s after stroke step %lld; its checkpoint is in %s: "
+                 "`stalklab %s --resume %s` continues the run\n", test.c_str(), name, static_cast<long long>(e.step()),
+                 (out / "checkpoint").string().c_str(), test.c_str(), out.string().c_str());
+    return 128 + e.signal();
   }
 }
 
-lab::RunCheckpoints run_checkpoints(const std::filesystem::path& out, const CheckpointOptions& c) {
+lab::RunCheckpoints run_checkpoints(const std::filesystem::path& out, const CheckpointOptions& c,
+                                    const std::atomic<int>* stop) {
   lab::RunCheckpoints r;
-  if (c.every_s > 0.0) {
+  if (c.every_s > 0.0 || stop) {
     r.policy.dir = out / "checkpoint";
     r.policy.every_s = c.every_s;
+    r.policy.stop = stop;
   }
   if (!c.resume.empty()) r.resume = out / "checkpoint";
   return r;

@@ -64,7 +64,9 @@ void write_run_outputs(const std::filesystem::path& out, const std::string& curv
                        const std::string& title, const std::string& xlabel);
 // Checkpoints of a protocol command's run (apps/commands.h CheckpointOptions): where they go (OUT/checkpoint) and
 // which one a --resume continues from.
-lab::RunCheckpoints run_checkpoints(const std::filesystem::path& out, const CheckpointOptions& c);
+// With `stop` (StopSignals::flag): the run also writes a checkpoint when it is raised, and stops there.
+lab::RunCheckpoints run_checkpoints(const std::filesystem::path& out, const CheckpointOptions& c,
+                                    const std::atomic<int>* stop = nullptr);
 // Before a run: writes OUT/options.json for a fresh run. For --resume of a run whose outputs are written and
 // whose checkpoint is gone, prints that it is finished and returns true (nothing to run).
 bool prepare_checkpointed_run(const std::filesystem::path& out, const std::string& command, const CheckpointOptions& c);

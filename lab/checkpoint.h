@@ -10,6 +10,7 @@
 // a checkpoint of other settings, or of a stalk that builds another model, is refused naming what differs.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -31,15 +32,19 @@ class CheckpointError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// Thrown by a run whose CheckpointPolicy::after_write asked it to stop (tests: an interruption at a checkpoint).
+// Thrown by a run whose CheckpointPolicy::after_write asked it to stop (tests: an interruption at a checkpoint), or
+// whose CheckpointPolicy::stop was raised (signal(): its value, a signal's number); its checkpoint is written.
 class RunInterrupted : public std::runtime_error {
  public:
-  explicit RunInterrupted(std::int64_t step)
-      : std::runtime_error("run stopped after its checkpoint at stroke step " + std::to_string(step)), step_(step) {}
+  explicit RunInterrupted(std::int64_t step, int signal = 0)
+      : std::runtime_error("run stopped after its checkpoint at stroke step " + std::to_string(step)), step_(step),
+        signal_(signal) {}
   std::int64_t step() const { return step_; }
+  int signal() const { return signal_; }
 
  private:
   std::int64_t step_ = 0;
+  int signal_ = 0;
 };
 
 inline constexpr const char* kCheckpointFile = "checkpoint.bin";
@@ -52,7 +57,10 @@ struct CheckpointPolicy {
   // Called after each checkpoint is written, with its stroke step; true stops the run there (it throws
   // RunInterrupted), as a killed run would stop, without the kill.
   std::function<bool(std::int64_t step)> after_write;
-  bool enabled() const { return !dir.empty() && (every_s > 0.0 || every_steps > 0); }
+  // When it holds a nonzero value (apps/stop_signals.h: the number of a signal received), the run writes a
+  // checkpoint after the step it is in and throws RunInterrupted with that value. Read once per step.
+  const std::atomic<int>* stop = nullptr;
+  bool enabled() const { return !dir.empty() && (every_s > 0.0 || every_steps > 0 || stop != nullptr); }
 };
 
 // Checkpoints of one protocol run: where to write them, and the folder of one to continue from.

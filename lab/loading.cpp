@@ -129,9 +129,11 @@ std::int64_t run_stroke(dem::Simulation& sim, const LoadProfile& profile, const 
       const auto now = std::chrono::steady_clock::now();
       const bool by_steps = policy->every_steps > 0 && k % policy->every_steps == 0;
       const bool by_time = policy->every_s > 0.0 && std::chrono::duration<double>(now - last_write).count() >= policy->every_s;
-      if (by_steps || by_time) {
+      const int stop = policy->stop ? policy->stop->load(std::memory_order_relaxed) : 0;
+      if (by_steps || by_time || stop != 0) {
         checkpointing->write({k, t_start, force_sum, force_steps, energy_start});
         last_write = std::chrono::steady_clock::now();
+        if (stop != 0) throw RunInterrupted(k, stop);
         if (policy->after_write && policy->after_write(k)) throw RunInterrupted(k);
       }
     }

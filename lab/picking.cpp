@@ -348,9 +348,11 @@ class PickingRun {
         const bool by_steps = policy_.every_steps > 0 && (step + 1) % policy_.every_steps == 0;
         const bool by_time =
             policy_.every_s > 0.0 && std::chrono::duration<double>(now - last_write).count() >= policy_.every_s;
-        if (by_steps || by_time) {
+        const int stop = policy_.stop ? policy_.stop->load(std::memory_order_relaxed) : 0;
+        if (by_steps || by_time || stop != 0) {
           write_checkpoint_after(step + 1);
           last_write = std::chrono::steady_clock::now();
+          if (stop != 0) throw RunInterrupted(step + 1, stop);
           if (policy_.after_write && policy_.after_write(step + 1)) throw RunInterrupted(step + 1);
         }
       }

@@ -87,6 +87,49 @@ TEST(CheckpointCli, BendKilledAfterItsFirstCheckpointAndResumedEndsAsTheUninterr
   fs::remove_all(root);
 }
 
+// SIGTERM (a Slurm task at its time limit) and SIGINT (Ctrl-C) stop a run that writes no periodic checkpoints with
+// a checkpoint after the step it was in: the exit code is 128 + the signal's number, the message says how to
+// continue, and --resume ends as the uninterrupted run, the stroke steps after the signal included.
+TEST(CheckpointCli, SigtermOrSigintStopsTheRunWithALastCheckpointThatResumesToTheUninterruptedRun) {
+  const fs::path root = test::fresh_dir("checkpoint_cli_signal");
+  const fs::path plain = root / "plain";
+  ASSERT_EQ(run(with({"bend", "--out", plain.string(), "--threads", "1"}, kBendArgs), root / "plain.log"), 0)
+      << test::read_text(root / "plain.log");
+  const nlohmann::json a = summary_of(plain);
+  for (const int sig : {SIGTERM, SIGINT}) {
+    const std::string name = sig == SIGTERM ? "SIGTERM" : "SIGINT";
+    const fs::path dir = root / name, log = root / (name + ".log");
+    const pid_t pid = spawn(with({"bend", "--out", dir.string(), "--threads", "1"}, kBendArgs), log);
+    // a tenth into the stroke (its progress line), nine tenths before its end
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+    while (test::read_text(log).find("  10%  travel") == std::string::npos && std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    ::kill(pid, sig);
+    const int code = test::wait_for(pid);
+    const std::string text = test::read_text(log);
+    if (code == 0) {
+      ADD_FAILURE() << name << ": the run ended before the signal came (it takes a few seconds):\n" << text;
+      continue;
+    }
+    EXPECT_EQ(code, 128 + sig) << text;
+    EXPECT_NE(text.find("stopped by " + name + " after stroke step"), std::string::npos) << text;
+    EXPECT_NE(text.find("stalklab bend --resume " + dir.string()), std::string::npos) << text;
+    ASSERT_TRUE(fs::exists(dir / "checkpoint" / "checkpoint.bin")) << text;
+    ASSERT_FALSE(fs::exists(dir / "summary.json"));
+
+    ASSERT_EQ(run({"bend", "--resume", dir.string(), "--threads", "1"}, root / (name + "_resumed.log")), 0)
+        << test::read_text(root / (name + "_resumed.log"));
+    const nlohmann::json b = summary_of(dir);
+    EXPECT_EQ(b["state_hash"], a["state_hash"]) << name;
+    EXPECT_EQ(b["steps"], a["steps"]) << name;
+    ASSERT_TRUE(b["resumed_from_step"].is_number_integer()) << name;
+    EXPECT_GT(b["resumed_from_step"].get<long long>(), 0) << name;
+    EXPECT_EQ(test::read_text(dir / "curve.csv"), test::read_text(plain / "curve.csv")) << name;
+    EXPECT_FALSE(fs::exists(dir / "checkpoint")) << name;
+  }
+  fs::remove_all(root);
+}
+
 // The stalk parameter file edited between the kill and the resume: the run's options are the same, its stalk is
 // not, and the resume is refused naming the setting that changed.
 TEST(CheckpointCli, ResumeAfterTheStalkFileChangedIsRefusedNamingTheSetting) {

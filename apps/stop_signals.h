@@ -1,0 +1,30 @@
+// SIGTERM and SIGINT as a request to stop a checkpointing run at its next step, with its checkpoint written there:
+// a Slurm task at its time limit (SIGTERM, then SIGKILL after the cluster's KillWait), a pool stopped (its children
+// get SIGTERM when it dies, apps/process_pool.cpp) or Ctrl-C (SIGINT to the foreground group) lose no step; the run
+// exits with 128 + the signal's number, as a run killed by it would, and `--resume OUT` continues it.
+#pragma once
+
+#include <atomic>
+#include <csignal>
+
+namespace stalklab::app {
+
+// While alive, SIGTERM and SIGINT set flag() to the signal's number instead of ending the process (a second one
+// ends it: the handler is reset by the first, so a run that does not react still stops). The previous handlers
+// come back at destruction. `active` false: nothing is installed and flag() stays 0 (programs that embed the
+// commands and handle their own signals, the Python module).
+class StopSignals {
+ public:
+  explicit StopSignals(bool active);
+  ~StopSignals();
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+  const std::atomic<int>* flag() const { return active_ ? &stop_requested() : nullptr; }
+  static std::atomic<int>& stop_requested();
+
+ private:
+  bool active_ = false;
+  struct sigaction old_term_ {}, old_int_ {};
+};
+
+}  // namespace stalklab::app
