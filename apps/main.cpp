@@ -11,6 +11,7 @@
 
 #include "apps/cli.h"
 #include "apps/protocol_output.h"
+#include "apps/stop_signals.h"
 #include "lab/stalk_params.h"
 
 namespace {
@@ -136,6 +137,13 @@ int main(int argc, char** argv) {
   // --checkpoint-every-s and --resume (apps/run_engine.h); runs of the others restart when killed.
   const std::set<std::string> resumable = app::resumable_commands({cmd_bend, cmd_shear, cmd_pick});
   for (app::EngineOptions* e : {&sweep.options.run, &compare.run, &calibrate.run, &validate.run}) e->resumable = resumable;
+  // SIGTERM and SIGINT stop the studies' runs with their last checkpoints (the local pool sends its children SIGTERM
+  // and waits for them; Slurm tasks stay queued) and exit with 128 + the signal; the same command continues.
+  const bool study = cmd_sweep->parsed() || cmd_compare->parsed() || cmd_calibrate->parsed() || cmd_validate->parsed();
+  const app::StopSignals study_signals(study);
+  if (study)
+    for (app::EngineOptions* e : {&sweep.options.run, &compare.run, &calibrate.run, &validate.run})
+      e->poll = app::stop_poll(study_signals.flag());
 
   try {
     if (cmd_bend->parsed()) {
@@ -177,6 +185,10 @@ int main(int argc, char** argv) {
     if (cmd_rsm->parsed()) return lab::run_rsm(app::to_rsm_options(rsm), std::cout, std::cerr);
     if (cmd_mesh->parsed()) return app::run_mesh_command(app::to_mesh_options(mesh));
     if (cmd_tool_check->parsed()) return app::run_tool_check_command(tool_check);
+  } catch (const app::StopRequested& e) {
+    std::fprintf(stderr, "\nstalklab: %s: the runs under way stopped with their last checkpoints; the same command "
+                 "continues them and reuses the finished ones\n", e.what());
+    return 128 + e.signal();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "stalklab: error: %s\n", e.what());
     return 2;

@@ -6,6 +6,9 @@
 
 #include <atomic>
 #include <csignal>
+#include <functional>
+#include <stdexcept>
+#include <string>
 
 namespace stalklab::app {
 
@@ -26,5 +29,25 @@ class StopSignals {
   bool active_ = false;
   struct sigaction old_term_ {}, old_int_ {};
 };
+
+// Thrown by the run engines' poll (stop_poll) once a stop signal came: the pool has stopped its runs with SIGTERM
+// (each wrote its last checkpoint) and waited for them; the command exits with 128 + signal().
+class StopRequested : public std::runtime_error {
+ public:
+  explicit StopRequested(int signal)
+      : std::runtime_error(std::string("stopped by ") + (signal == SIGTERM ? "SIGTERM" : signal == SIGINT ? "SIGINT" : "a signal")),
+        signal_(signal) {}
+  int signal() const { return signal_; }
+
+ private:
+  int signal_ = 0;
+};
+
+// A run engine's poll hook (EngineOptions::poll) that throws StopRequested once `flag` holds a signal's number.
+inline std::function<void()> stop_poll(const std::atomic<int>* flag) {
+  return [flag] {
+    if (const int s = flag->load(std::memory_order_relaxed)) throw StopRequested(s);
+  };
+}
 
 }  // namespace stalklab::app

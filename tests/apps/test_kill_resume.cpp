@@ -218,6 +218,58 @@ TEST(KillResume, SweepKilledThreeTimesEndsWithTheUninterruptedResults) {
   fs::remove_all(root);
 }
 
+// SIGTERM to a sweep (`kill PID`; Ctrl-C sends SIGINT to the whole group) that writes no periodic checkpoints: the
+// pool sends its runs SIGTERM, each writes a checkpoint after the step it is in, the sweep exits with 143 and no run
+// is left; the same command continues those runs from the steps they reached and ends with the uninterrupted results.
+TEST(KillResume, SweepStoppedBySigtermContinuesItsRunsFromTheStepsTheyReached) {
+  const fs::path root = test::fresh_dir("term_sweep");
+  const fs::path file = root / "sweep.toml";
+  std::ofstream(file) << "name = \"term test\"\nprotocol = \"bend\"\naccept_non_quasi_static = true\n"
+                         "metrics = [\"F_max_N\", \"steps\", \"state_hash\"]\n"
+                         "[fixed]\nparticle_radius_mm = 0.35\nlength_mm = 12\nspan_mm = 9\nstroke_mm = 0.6\n"
+                         "bond_radius_mm = 0.315\nsigma_max = 4e6\ntau_max = 1e6\n"
+                         "[grid]\nspeed_mm_per_s = [1000, 1200]\n";
+  const fs::path ref = root / "ref", stopped = root / "stopped";
+  const std::vector<std::string> args = {"sweep", file.string(), "--out", stopped.string(), "-j", "2",
+                                         "--checkpoint-every-s", "0"};
+  ASSERT_EQ(run({"sweep", file.string(), "--out", ref.string(), "-j", "2", "--checkpoint-every-s", "0"},
+                root / "ref.log"), 0) << test::read_text(root / "ref.log");
+  const pid_t pid = spawn(args, root / "stopped.log");
+  // a tenth into a run's stroke (its progress line in its log)
+  auto under_way = [&] {
+    if (!fs::exists(stopped / "points")) return false;
+    for (const fs::path& f : run_folders(stopped / "points"))
+      if (test::read_text(f / "log.txt").find("  10%  travel") != std::string::npos) return true;
+    return false;
+  };
+  int code = 0;
+  bool done = false;
+  const auto deadline = clock_type::now() + std::chrono::seconds(120);
+  while (!under_way() && clock_type::now() < deadline && !(done = ended(pid, code)))
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  ASSERT_FALSE(done) << "the sweep ended before a run was under way:\n" << test::read_text(root / "stopped.log");
+  ::kill(pid, SIGTERM);
+  EXPECT_EQ(wait_for(pid), 128 + SIGTERM) << test::read_text(root / "stopped.log");
+  const std::string log = test::read_text(root / "stopped.log");
+  EXPECT_NE(log.find("stopped by SIGTERM: the runs under way stopped with their last checkpoints"), std::string::npos)
+      << log;
+  EXPECT_EQ(processes_naming(stopped.string()), 0) << "a run of the stopped sweep lives on";
+  EXPECT_TRUE(any_checkpoint(stopped / "points")) << log;
+
+  ASSERT_EQ(run(args, root / "last.log"), 0) << test::read_text(root / "last.log");
+  EXPECT_EQ(comparable(read_rows(stopped / "results.csv", 3)), comparable(read_rows(ref / "results.csv", 3)));
+  int resumed = 0;
+  const std::vector<fs::path> fa = run_folders(ref / "points"), fb = run_folders(stopped / "points");
+  ASSERT_EQ(fb.size(), fa.size());
+  for (std::size_t i = 0; i < fa.size(); ++i) {
+    EXPECT_EQ(comparable_summary(fb[i]), comparable_summary(fa[i])) << fb[i];
+    const nlohmann::json s = nlohmann::json::parse(test::read_text(fb[i] / "summary.json"));
+    if (s["resumed_from_step"].is_number_integer() && s["resumed_from_step"].get<long long>() > 0) ++resumed;
+  }
+  EXPECT_GE(resumed, 1) << "no run continued from the checkpoint the signal left";
+  fs::remove_all(root);
+}
+
 TEST(KillResume, CompareKilledThreeTimesEndsWithTheUninterruptedResults) {
   const fs::path root = test::fresh_dir("kill_compare");
   // three bundled designs on a very coarse stalk: about a second and a half each
