@@ -8,7 +8,9 @@
 #include <fstream>
 #include <locale>
 #include <sstream>
+#include <string>
 #include <system_error>
+#include <vector>
 
 #include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
@@ -95,8 +97,105 @@ void check_options(const LoadOptions& options, const std::string& name) {
   }
 }
 
+// One PLY element of a header: its name, count and properties (a list property has a count type and an item type).
+struct PlyProperty {
+  std::string name;
+  bool list = false;
+  bool integer = false;        // the (item) type is an integer type
+  bool count_integer = true;   // a list's count type is an integer type (always, for a valid header)
+};
+struct PlyElement {
+  std::string name;
+  long long count = 0;
+  std::vector<PlyProperty> properties;
+};
+
+bool ply_integer_type(const std::string& t) {
+  for (const char* i : {"char", "uchar", "short", "ushort", "int", "uint", "int8", "uint8", "int16", "uint16", "int32",
+                        "uint32"})
+    if (t == i) return true;
+  return false;
+}
+bool ply_type(const std::string& t) {
+  return ply_integer_type(t) || t == "float" || t == "double" || t == "float32" || t == "float64";
+}
+
+// The body of an ASCII PLY file against its header: one entry per line, each with its properties' values (a list:
+// its count, then that many items), numbers only, integers where the type is one, a face's vertex indices at least
+// three and within the vertex count, nothing after the last entry. assimp 5.2's PLY reader builds faces with fewer
+// than three indices from a body that does not match its header, and its triangulation then aborts the process on
+// an assertion (tests/fuzz/open/mesh_ply). `pos`: the first byte after 'end_header'.
+void check_ply_ascii_body(std::string_view bytes, std::size_t pos, int line_no, const std::vector<PlyElement>& elements,
+                          const std::string& name) {
+  long long vertices = 0;
+  for (const PlyElement& e : elements)
+    if (e.name == "vertex") vertices = e.count;
+  const auto fail = [&name](int line, const std::string& what) {
+    throw MeshError("mesh file '" + name + "': PLY line " + std::to_string(line) + ": " + what +
+                    "; an ASCII PLY body holds one line per element entry, with the values its header declares");
+  };
+  // The next line; false at the end of the file (blank lines there are allowed, not between entries: assimp reads a
+  // blank line as an entry of no values and aborts as above).
+  auto next_line = [&](std::string_view& line) {
+    const int first = line_no + 1;
+    while (pos < bytes.size()) {
+      std::size_t eol = bytes.find('\n', pos);
+      if (eol == std::string_view::npos) eol = bytes.size();
+      line = bytes.substr(pos, eol - pos);
+      pos = eol + 1;
+      ++line_no;
+      if (line.find_first_not_of(" \t\r") == std::string_view::npos) continue;
+      if (line_no != first) fail(first, "a blank line between entries");
+      return true;
+    }
+    return false;
+  };
+  for (const PlyElement& e : elements) {
+    for (long long entry = 0; entry < e.count; ++entry) {
+      std::string_view line;
+      if (!next_line(line))
+        fail(line_no, "the file ends at " + e.name + " " + std::to_string(entry) + " of the " + std::to_string(e.count) +
+                          " its header declares");
+      std::istringstream words{std::string(line)};
+      words.imbue(std::locale::classic());
+      const std::string where = e.name + " " + std::to_string(entry);
+      auto number = [&](bool integer, const std::string& what) {
+        std::string w;
+        if (!(words >> w)) fail(line_no, where + " ends before its " + what);
+        char* end = nullptr;
+        const double v = std::strtod(w.c_str(), &end);
+        if (end == w.c_str() || *end != '\0' || !std::isfinite(v)) fail(line_no, where + ": '" + w + "' is not a number");
+        if (integer && v != std::floor(v)) fail(line_no, where + ": its " + what + " '" + w + "' is not an integer");
+        return v;
+      };
+      for (const PlyProperty& p : e.properties) {
+        if (!p.list) {
+          number(p.integer, "'" + p.name + "'");
+          continue;
+        }
+        const double n = number(true, "'" + p.name + "' count");
+        const bool face = e.name == "face" && (p.name == "vertex_indices" || p.name == "vertex_index");
+        if (n < 0 || n > 1e6) fail(line_no, where + ": a list of " + std::to_string(static_cast<long long>(n)) + " items");
+        if (face && n < 3) fail(line_no, where + " lists " + std::to_string(static_cast<long long>(n)) +
+                                             " vertex indices; a face needs at least 3");
+        for (long long k = 0; k < static_cast<long long>(n); ++k) {
+          const double index = number(p.integer || face, "'" + p.name + "' item " + std::to_string(k));
+          if (face && (index < 0 || index >= static_cast<double>(vertices)))
+            fail(line_no, where + ": vertex index " + std::to_string(static_cast<long long>(index)) +
+                              " is outside the " + std::to_string(vertices) + " vertices");
+        }
+      }
+      std::string extra;
+      if (words >> extra) fail(line_no, where + ": '" + extra + "' after the values its header declares");
+    }
+  }
+  std::string_view line;
+  if (next_line(line)) fail(line_no, "a line after the last entry the header declares");
+}
+
 // assimp 5.2's PLY reader never returns on a header without 'end_header' (an unknown keyword, a truncated header)
-// and allocates whatever an element line declares: the header is checked here first. `bytes`: the whole file.
+// and allocates whatever an element line declares: the header is checked here first, and an ASCII body against it
+// (check_ply_ascii_body). `bytes`: the whole file.
 void check_ply_header(std::string_view bytes, const std::string& name) {
   const auto fail = [&name](int line, const std::string& what) {
     throw MeshError("mesh file '" + name + "': PLY header line " + std::to_string(line) + ": " + what +
@@ -105,6 +204,8 @@ void check_ply_header(std::string_view bytes, const std::string& name) {
   };
   std::size_t pos = 0;
   int line_no = 0;
+  bool ascii = false;
+  std::vector<PlyElement> elements;
   while (true) {
     if (pos >= bytes.size()) fail(line_no, "the file ends before 'end_header'");
     std::size_t eol = bytes.find('\n', pos);
@@ -120,8 +221,15 @@ void check_ply_header(std::string_view bytes, const std::string& name) {
       if (keyword != "ply") fail(1, "expected 'ply'");
       continue;
     }
-    if (keyword == "end_header") return;
-    if (keyword == "element") {
+    if (keyword == "end_header") {
+      if (ascii) check_ply_ascii_body(bytes, pos, line_no, elements, name);
+      return;
+    }
+    if (keyword == "format") {
+      std::string f;
+      words >> f;
+      ascii = f == "ascii";
+    } else if (keyword == "element") {
       std::string element;
       long long count = -1;
       words >> element >> count;
@@ -130,7 +238,28 @@ void check_ply_header(std::string_view bytes, const std::string& name) {
       if (static_cast<unsigned long long>(count) > bytes.size())
         fail(line_no, "element '" + element + "' declares " + std::to_string(count) + " entries but the file has " +
                           std::to_string(bytes.size()) + " bytes");
-    } else if (keyword != "format" && keyword != "property" && keyword != "comment" && keyword != "obj_info") {
+      elements.push_back({element, count, {}});
+    } else if (keyword == "property") {
+      if (elements.empty()) fail(line_no, "a property before any element");
+      std::string type;
+      words >> type;
+      PlyProperty p;
+      if (type == "list") {
+        std::string count_type, item_type;
+        words >> count_type >> item_type >> p.name;
+        if (!ply_integer_type(count_type) || !ply_type(item_type) || p.name.empty())
+          fail(line_no, "expected 'property list COUNT_TYPE ITEM_TYPE NAME' with an integer count type");
+        p.list = true;
+        p.integer = ply_integer_type(item_type);
+      } else {
+        words >> p.name;
+        if (!ply_type(type) || p.name.empty())
+          fail(line_no, "expected 'property TYPE NAME' with TYPE one of char, uchar, short, ushort, int, uint, float, "
+                        "double (or int8 ... float64)");
+        p.integer = ply_integer_type(type);
+      }
+      elements.back().properties.push_back(p);
+    } else if (keyword != "comment" && keyword != "obj_info") {
       fail(line_no, "'" + keyword + "' is not a header keyword (valid: format, element, property, comment, "
                     "obj_info, end_header)");
     }

@@ -226,6 +226,53 @@ TEST(MeshLoader, BrokenPlyHeaderIsAnErrorNamingThePathAndLine) {
   }
 }
 
+// An ASCII PLY body that does not match its header (found by the mesh_ply fuzz target: assimp 5.2 built faces of
+// fewer than three indices from such bodies and its triangulation aborted the process) is refused naming the line
+// and what it holds; a body that matches, with blank lines and CRLF endings, loads.
+TEST(MeshLoader, AsciiPlyBodyThatDoesNotMatchItsHeaderIsAnErrorNamingTheLine) {
+  const TempDir dir("ply_body");
+  const TriangleMesh box = reference_box();
+  const std::string good = ply_text(box);
+  const std::size_t body = good.find("end_header\n") + 11;
+  const int nv = box.num_vertices(), nt = box.num_triangles();
+  const int first_face_line = 10 + nv + 1;  // the header is 10 lines
+  // the good body with line `k` (1-based, counted over the whole file) replaced by `text`
+  const auto line_replaced = [&good](int k, const std::string& text) {
+    std::size_t at = 0;
+    for (int i = 1; i < k; ++i) at = good.find('\n', at) + 1;
+    return std::string(good).replace(at, good.find('\n', at) - at, text);
+  };
+  const auto expect_refused = [&](const std::string& file, const std::string& text, const std::string& what) {
+    write_text(dir / file, text);
+    expect_error_naming(dir / file, what);
+  };
+  expect_refused("word.ply", line_replaced(12, "1 0 on"), "PLY line 12: vertex 1: 'on' is not a number");
+  expect_refused("short_vertex.ply", line_replaced(11, "0 0"), "PLY line 11: vertex 0 ends before its 'z'");
+  expect_refused("extra_value.ply", line_replaced(11, "0 0 0 7"), "PLY line 11: vertex 0: '7' after the values");
+  expect_refused("two_index_face.ply", line_replaced(first_face_line, "2 0 1"),
+                 "PLY line " + std::to_string(first_face_line) + ": face 0 lists 2 vertex indices");
+  expect_refused("index_out.ply", line_replaced(first_face_line, "3 0 1 " + std::to_string(nv)),
+                 "vertex index " + std::to_string(nv) + " is outside the " + std::to_string(nv) + " vertices");
+  expect_refused("float_index.ply", line_replaced(first_face_line, "3 0 1.5 2"), "is not an integer");
+  expect_refused("truncated.ply", good.substr(0, good.rfind('\n', good.size() - 2) + 1),
+                 "the file ends at face " + std::to_string(nt - 1));
+  expect_refused("trailing.ply", good + "3 0 1 2\n", "a line after the last entry");
+  // one vertex line too many: the last vertex line is read as the first face
+  expect_refused("vertex_too_many.ply", std::string(good).insert(body, "0 0 1\n"),
+                 "PLY line " + std::to_string(first_face_line) + ": face 0: its 'vertex_indices' count");
+  expect_refused("property_first.ply", std::string(good).insert(good.find("element vertex"), "property float w\n"),
+                 "a property before any element");
+  // a blank line between entries (assimp reads it as an entry of no values) is refused; CRLF line ends and blank
+  // lines after the last entry load
+  std::string blank = good;
+  blank.insert(good.find('\n', body) + 1, "\n");
+  expect_refused("blank.ply", blank, "PLY line 12: a blank line between entries");
+  std::string crlf;
+  for (char c : good + "\n\n") crlf += c == '\n' ? std::string("\r\n") : std::string(1, c);
+  write_text(dir / "crlf.ply", crlf);
+  EXPECT_EQ(load_mesh(dir / "crlf.ply").mesh.num_triangles(), nt);
+}
+
 TEST(MeshLoader, ZeroTrianglesIsAnErrorNamingThePath) {
   const TempDir dir("empty");
   // Vertices but no faces (assimp refuses it), and a binary STL that declares zero triangles.
