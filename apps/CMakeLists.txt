@@ -12,7 +12,8 @@ target_link_libraries(stalklab_cli PUBLIC stalklab::runner stalklab::lab stalkla
 
 # The run commands (bend, shear, pick, compare) and their output: a library so that the Python module (python/)
 # runs the very functions the tool runs.
-add_library(stalklab_commands cmd_bend.cpp cmd_shear.cpp cmd_pick.cpp protocol_output.cpp frames.cpp stop_signals.cpp)
+add_library(stalklab_commands cmd_bend.cpp cmd_shear.cpp cmd_tensile.cpp cmd_pick.cpp protocol_output.cpp frames.cpp
+                              stop_signals.cpp)
 add_library(stalklab::commands ALIAS stalklab_commands)
 target_link_libraries(stalklab_commands PUBLIC stalklab::runner stalklab::lab stalklab::effectors stalklab::render
                       stalklab::dem nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX PRIVATE stalklab::options)

@@ -59,6 +59,16 @@ struct ShearCli {
 void add_shear_options(CLI::App* cmd, ShearCli& c);
 ShearOptions to_shear_options(const ShearCli& c);  // --resume as for bend
 
+struct TensileCli {
+  CLI::App* cmd = nullptr;
+  TensileOptions options;
+  FieldOptions<lab::TensileSpec> fields;  // strain, speed, grip and gauge lengths (mm, mm/s)
+  StalkCli stalk;                         // --length-mm defaults to the 20 mm segment here
+  std::string feedback = "on";
+};
+void add_tensile_options(CLI::App* cmd, TensileCli& c);
+TensileOptions to_tensile_options(const TensileCli& c);
+
 // The options given on `cmd`'s command line as `--name=value` arguments (one per value; flags too), those named
 // in `skip` left out: what OUT/options.json keeps of a run.
 std::vector<std::string> given_arguments(const CLI::App* cmd, const std::vector<std::string>& skip = {});

@@ -254,6 +254,37 @@ BendOptions to_bend_options(const BendCli& c) {
   return o;
 }
 
+// ---- tensile ----
+void add_tensile_options(CLI::App* cmd, TensileCli& c) {
+  TensileOptions& o = c.options;
+  lab::TensileSpec& spec = o.spec;
+  cmd->add_option("--out", o.out, "output directory")->capture_default_str();
+  c.fields.value<double>(cmd, "--strain", STALKLAB_FIELD(strain), spec,
+                         "grip travel over the grips' gap at the end (a small-strain test)")->check(CLI::Range(1e-6, 0.05));
+  c.fields.number(cmd, "--speed-mm-per-s", kMillimetres, STALKLAB_FIELD(speed), spec, "grip speed [mm/s]")
+      ->check(CLI::PositiveNumber);
+  c.fields.number(cmd, "--grip-mm", kMillimetres, STALKLAB_FIELD(grip_length), spec,
+                  "particles with centres within this of an end are gripped [mm]")->check(CLI::PositiveNumber);
+  c.fields.number(cmd, "--gauge-mm", kMillimetres, STALKLAB_FIELD(gauge_length), spec,
+                  "extensometer length, centred [mm] (0: half the segment)")->check(CLI::NonNegativeNumber);
+  c.fields.value<double>(cmd, "--local-damping", STALKLAB_FIELD(local_damping), spec, "Cundall local damping alpha")
+      ->check(CLI::Range(0.0, 0.999));
+  add_feedback_option(cmd, c.feedback);
+  cmd->add_option("--threads", o.threads, "OpenMP threads (default: all cores)");
+  add_stalk_options(cmd, c.stalk);
+  c.cmd = cmd;
+}
+
+TensileOptions to_tensile_options(const TensileCli& c) {
+  TensileOptions o = c.options;
+  c.fields.apply_all(o.spec);
+  o.spec.bond_torque_feedback = c.feedback == "on";
+  const double length = lab::TensileSpec::tensile_stalk().length;
+  o.spec.stalk = c.stalk.resolve(o.spec.bond_torque_feedback, o.stalk_source);
+  if (c.cmd->count("--length-mm") == 0) o.spec.stalk.length = length;  // the paper's segment, not the whole stalk
+  return o;
+}
+
 // ---- shear ----
 void add_shear_options(CLI::App* cmd, ShearCli& c) {
   ShearOptions& o = c.options;

@@ -14,6 +14,7 @@
 #include "lab/crosscheck.h"
 #include "lab/design_file.h"
 #include "lab/shear_test.h"
+#include "lab/tensile_test.h"
 
 namespace stalklab::app {
 
@@ -69,6 +70,16 @@ struct ShearOptions {
   RunPoll poll;
 };
 int run_shear_command(const ShearOptions& opt);
+
+// `stalklab tensile`: uniaxial tension of a 20 mm segment at small strain (lab/tensile_test.h): E and nu.
+struct TensileOptions {
+  lab::TensileSpec spec;
+  std::string out = "out/tensile";
+  std::string stalk_source = "built-in";
+  int threads = 0;
+  RunPoll poll;
+};
+int run_tensile_command(const TensileOptions& opt);
 
 // `stalklab pick [DESIGN.toml]`: one design in the picking pose (lab/picking.h).
 struct PickOptions {

@@ -54,6 +54,10 @@ int main(int argc, char** argv) {
   app::ShearCli shear;
   auto* cmd_shear = subcommand(app, shear, app::add_shear_options, "shear",
                                "shear test of the stalk (paper's P/MORS razor blade)");
+  app::TensileCli tensile;
+  auto* cmd_tensile = subcommand(app, tensile, app::add_tensile_options, "tensile",
+                                 "uniaxial tension of a 20 mm segment at small strain: Young's modulus and Poisson's "
+                                 "ratio (the paper's tensile test)");
   app::PickCli pick;
   auto* cmd_pick = subcommand(app, pick, app::add_pick_options, "pick",
                               "one cutter design in the picking pose: the stalk hanging from the vine, the fruit "
@@ -155,6 +159,10 @@ int main(int argc, char** argv) {
       app::ShearOptions o = app::to_shear_options(shear);
       o.checkpoint.save_on_signal = app::checkpoints_cover(o);  // SIGTERM, SIGINT: a last checkpoint
       return app::run_reporting_instability(o.out, "shear", [&] { return app::run_shear_command(o); });
+    }
+    if (cmd_tensile->parsed()) {
+      const app::TensileOptions o = app::to_tensile_options(tensile);
+      return app::run_reporting_instability(o.out, "tensile", [&] { return app::run_tensile_command(o); });
     }
     if (cmd_pick->parsed()) {
       app::PickOptions o = app::to_pick_options(pick);

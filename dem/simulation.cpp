@@ -551,7 +551,9 @@ void Simulation::coupling_forces(double dt) {
   for (auto& c : couplings_) c->apply(*model_, state_, dt);
 }
 
-// Damping: force, torque, velocities => force, torque. Local non-viscous damping (Cundall 1987), when on.
+// Damping: force, torque, velocities => force, torque. Local non-viscous damping (Cundall 1987), when on. Not on
+// fixed particles: their motion is prescribed, and their force is the reaction a grip or support reads (a damped
+// force of a moving grip read (1 + alpha) times its reaction, lab/tensile_test.h).
 void Simulation::damp_forces() {
   if (settings_.local_damping <= 0.0) return;
   State& s = state_;
@@ -559,6 +561,7 @@ void Simulation::damp_forces() {
   const double a = settings_.local_damping;
 #pragma omp parallel for schedule(static) if (n >= kParallelMin)
   for (int i = 0; i < n; ++i) {
+    if (s.fixed[i]) continue;
     s.force[i] = local_damping(s.force[i], s.velocity[i], a);
     s.torque[i] = local_damping(s.torque[i], s.angular_velocity[i], a);
   }

@@ -5,6 +5,7 @@ add_library(stalklab_lab
   bend_test.cpp
   severance.cpp
   shear_test.cpp
+  tensile_test.cpp
   crosscheck.cpp
   stalk_params.cpp
   calibration.cpp

@@ -35,6 +35,19 @@ if "$tool" bend --packing hexagonal > "$out/bad" 2>&1; then echo "bad packing ac
 grep -q -- '--packing' "$out/bad"
 if "$tool" bend --length-mm 14 --span-mm 20 --stroke-mm 0.2 --out "$out/b2" > "$out/bad2" 2>&1; then echo "span > length accepted"; exit 1; fi
 grep -q 'bend.span' "$out/bad2"
+# tensile on a short coarse segment: E and nu in the summary, the curve's columns, a bad strain refused by name
+"$tool" tensile --length-mm 10 --particle-radius-mm 0.35 --bond-radius-mm 0.3 --grip-mm 1.5 --strain 0.001 \
+  --speed-mm-per-s 20 --out "$out/tensile" > "$out/tlog" 2>&1 || { cat "$out/tlog"; exit 1; }
+head -1 "$out/tensile/curve.csv" | grep -q '^grip_travel_m,force_N,stress_Pa,gauge_strain,lateral_strain' || exit 1
+python3 - "$out/tensile/summary.json" <<'PY' || exit 1
+import json, sys
+s = json.load(open(sys.argv[1]))
+assert s["test"] == "uniaxial_tension" and s["E_Pa"] > 1e6 and 0.0 < s["nu"] < 0.5 and s["E_fit_r2"] > 0.99, s
+PY
+grep -q '^E  = .* MPa from the gauge strain' "$out/tlog" || { cat "$out/tlog"; exit 1; }
+if "$tool" tensile --length-mm 10 --particle-radius-mm 0.35 --grip-mm 4.5 --out "$out/t2" > "$out/tbad" 2>&1; then
+  echo "tensile with grips that leave no gauge section accepted"; exit 1; fi
+grep -q 'tensile.grip_length' "$out/tbad" || { cat "$out/tbad"; exit 1; }
 # shear with frames on a small coarse stalk
 "$tool" shear --length-mm 6 --particle-radius-mm 0.35 --stroke-mm 1 --speed-mm-per-s 1000 --frames 2 \
   --frame-size 160 --out "$out/shear" > "$out/slog" 2>&1 || { cat "$out/slog"; exit 1; }

@@ -2,6 +2,7 @@
 stalklab_add_test(test_lab_stats SOURCES test_rsm.cpp test_doe.cpp LIBS stalklab::lab)
 stalklab_add_test(test_lab_bend SOURCES test_bend.cpp LIBS stalklab::lab)
 stalklab_add_test(test_lab_shear SOURCES test_shear.cpp LIBS stalklab::lab)
+stalklab_add_test(test_lab_tensile SOURCES test_tensile.cpp LIBS stalklab::lab)
 # Checkpoint and restart: runs on 2 threads wait passively, so that a busy 2-core machine (the suite running
 # beside other work) does not spin them (22 s instead of 5 s for the bending test; the results are the same).
 add_executable(test_lab_checkpoint test_checkpoint.cpp)
