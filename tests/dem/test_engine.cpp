@@ -126,18 +126,23 @@ RigRun run_weak_rig(lab::RigGeometry geometry, double skin = 0.0) {
   return out;
 }
 
-// The same state hash after N steps of the bending rig on 1 and on 2 threads, with bonds breaking on the way
-// (weak bonds, fast probe) so that the break path is covered too.
+// The same state hash after N steps of the bending rig on 1, 2 and 3 threads (3: chunks that do not divide the
+// loops evenly), with bonds breaking on the way (weak bonds, fast probe) so that the break path is covered too. The
+// stalk's particle and bond loops lie above the serial threshold (kParallelMin), so every loop runs threaded.
 TEST(Engine, StateHashDoesNotDependOnThreadCount) {
+  ASSERT_GE(weak_stalk().model->n_particles(), 2 * kParallelMin);
+  ASSERT_GE(weak_stalk().model->n_bonds(), 2 * kParallelMin);
   const int saved = omp_get_max_threads();
   for (const auto geometry : {lab::RigGeometry::kWalls, lab::RigGeometry::kMesh}) {
     omp_set_num_threads(1);
     const RigRun one = run_weak_rig(geometry);
-    omp_set_num_threads(2);
-    const RigRun two = run_weak_rig(geometry);
     EXPECT_GT(one.breaks, 0u) << "the run should break bonds (" << lab::to_string(geometry) << " rig)";
-    EXPECT_EQ(one.breaks, two.breaks) << lab::to_string(geometry);
-    EXPECT_EQ(one.hash, two.hash) << lab::to_string(geometry);
+    for (const int threads : {2, 3}) {
+      omp_set_num_threads(threads);
+      const RigRun many = run_weak_rig(geometry);
+      EXPECT_EQ(one.breaks, many.breaks) << lab::to_string(geometry) << ", " << threads << " threads";
+      EXPECT_EQ(one.hash, many.hash) << lab::to_string(geometry) << ", " << threads << " threads";
+    }
   }
   omp_set_num_threads(saved);
 }
