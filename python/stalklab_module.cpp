@@ -49,6 +49,7 @@ struct Command {
   std::unique_ptr<CLI::App> app;
   app::BendCli bend;
   app::ShearCli shear;
+  app::TensileCli tensile;
   app::PickCli pick;
   app::CompareOptions compare;
   app::SweepCli sweep;
@@ -63,6 +64,7 @@ std::unique_ptr<Command> declare(const std::string& name) {
   CLI::App* a = c->app.get();
   if (name == "bend") app::add_bend_options(a, c->bend);
   else if (name == "shear") app::add_shear_options(a, c->shear);
+  else if (name == "tensile") app::add_tensile_options(a, c->tensile);
   else if (name == "pick") app::add_pick_options(a, c->pick);
   else if (name == "compare") app::add_compare_options(a, c->compare);
   else if (name == "sweep") app::add_sweep_options(a, c->sweep);
@@ -174,7 +176,7 @@ void refuse(const std::string& why) {
   if (!why.empty()) throw py::value_error(why);
 }
 
-// Runs `stalklab NAME ARGS` (bend, shear, pick, compare, sweep); returns the command's exit code (bend, shear,
+// Runs `stalklab NAME ARGS` (bend, shear, tensile, pick, compare, sweep); returns the command's exit code (bend, shear,
 // pick: 5 for an unstable run, as the command line, whose OUT/summary.json says why). A sweep returns its report.
 py::object run(const std::string& name, const std::vector<std::string>& args, bool quiet,
                const std::string& executable) {
@@ -194,6 +196,13 @@ py::object run(const std::string& name, const std::vector<std::string>& args, bo
     o.poll = python_poll();
     return py::int_(run_released(quiet, [&] {
       return app::run_reporting_instability(o.out, "shear", [&] { return app::run_shear_command(o); });
+    }));
+  }
+  if (name == "tensile") {
+    app::TensileOptions o = app::to_tensile_options(c->tensile);
+    o.poll = python_poll();
+    return py::int_(run_released(quiet, [&] {
+      return app::run_reporting_instability(o.out, "tensile", [&] { return app::run_tensile_command(o); });
     }));
   }
   if (name == "pick") {

@@ -24,7 +24,7 @@ import numpy as np
 
 from . import _core
 
-__all__ = ["bend", "shear", "pick", "compare", "sweep", "load_stalk", "build_stalk", "render_frame", "plot",
+__all__ = ["bend", "shear", "tensile", "pick", "compare", "sweep", "load_stalk", "build_stalk", "render_frame", "plot",
            "read_csv", "options", "executable", "Result", "Rows", "Stalk", "StalkFile", "OptionError",
            "InstabilityError", "gnuplot_available", "rendering_available", "version"]
 
@@ -228,13 +228,13 @@ class Result:
         return self.summary[key]
 
     def __repr__(self):
-        keys = [k for k in ("F_max_N", "sigma_c_Pa", "energy_J", "severed", "peak_cut_force_N")
+        keys = [k for k in ("F_max_N", "sigma_c_Pa", "E_Pa", "nu", "energy_J", "severed", "peak_cut_force_N")
                 if k in self.summary]
         shown = ", ".join("%s=%r" % (k, self.summary[k]) for k in keys)
         return "<stalklab %s result%s%s>" % (self.command, ": " if shown else "", shown)
 
 
-_CURVE_FILE = {"bend": "curve.csv", "shear": "curve.csv", "pick": "series.csv"}
+_CURVE_FILE = {"bend": "curve.csv", "shear": "curve.csv", "tensile": "curve.csv", "pick": "series.csv"}
 
 
 def _run_protocol(command, kwargs):
@@ -280,6 +280,13 @@ def shear(**options):
     """The shear test (`stalklab shear`); keywords as bend's (stalklab.options("shear")), e.g. wedge_deg,
     blade_thickness_mm, speed_mm_per_s. Returns a Result (summary: F_max_N, energy_J, severed ...)."""
     return _run_protocol("shear", _stalk_file_keyword(options))
+
+
+def tensile(**options):
+    """Uniaxial tension of a 20 mm segment at small strain (`stalklab tensile`); keywords the command's options
+    (stalklab.options("tensile")), e.g. strain, speed_mm_per_s, grip_mm, gauge_mm, and the stalk's. Returns a
+    Result (summary: E_Pa, nu, E_fit_r2 ...; curve: stress, gauge and lateral strain)."""
+    return _run_protocol("tensile", _stalk_file_keyword(options))
 
 
 def pick(design=None, **options):
@@ -462,7 +469,8 @@ def _keyword_help(command, allowed=None):
 
 
 def _document():
-    for function, command, allowed in ((bend, "bend", None), (shear, "shear", None), (pick, "pick", None),
+    for function, command, allowed in ((bend, "bend", None), (shear, "shear", None), (tensile, "tensile", None),
+                                       (pick, "pick", None),
                                        (compare, "compare", None), (sweep, "sweep", None),
                                        (build_stalk, "stalk", None), (render_frame, "render", _FRAME_KEYWORDS)):
         try:

@@ -148,6 +148,16 @@ class Protocols(unittest.TestCase):
         self.assertIn("pieces", r.curve)
         self.assertEqual(len(r.curve["travel_m"]), len(r.curve["force_N"]))
 
+    def test_tensile(self):
+        r = stalklab.tensile(length_mm=10, particle_radius_mm=0.35, bond_radius_mm=0.3, grip_mm=1.5, strain=0.001,
+                             speed_mm_per_s=20, threads=1, quiet=True)
+        self.assertEqual(r.summary["test"], "uniaxial_tension")
+        self.assertGreater(r.summary["E_Pa"], 1e6)
+        self.assertTrue(0.0 < r.summary["nu"] < 0.5)
+        self.assertEqual(len(r.curve["stress_Pa"]), len(r.curve["gauge_strain"]))
+        with self.assertRaises(ValueError):
+            stalklab.tensile(strain=0.5)            # the command line's range: at most 0.05
+
 
 class Sweeps(unittest.TestCase):
     def test_slurm_engine_dry_run(self):
