@@ -1,7 +1,10 @@
 // SIGTERM and SIGINT as a request to stop a checkpointing run at its next step, with its checkpoint written there:
-// a Slurm task at its time limit (SIGTERM, then SIGKILL after the cluster's KillWait), a pool stopped (its children
-// get SIGTERM when it dies, apps/process_pool.cpp) or Ctrl-C (SIGINT to the foreground group) lose no step; the run
-// exits with 128 + the signal's number, as a run killed by it would, and `--resume OUT` continues it.
+// a Slurm task at its time limit (SIGTERM, then SIGKILL after the cluster's KillWait), a sweep or compare stopped
+// with SIGTERM or SIGINT (its pool sends its runs SIGTERM and waits for them: stop_poll below) or Ctrl-C (SIGINT to
+// the foreground group) lose no step; the run exits with 128 + the signal's number, as a run killed by it would,
+// and `--resume OUT` continues it. A signal that comes after the stroke has ended is taken once and the run ends
+// normally. SIGKILL, and a pool that dies of it (its runs follow, PR_SET_PDEATHSIG), lose the work since the latest
+// periodic checkpoint.
 #pragma once
 
 #include <atomic>
