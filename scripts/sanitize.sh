@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # An AddressSanitizer + UndefinedBehaviorSanitizer build of the whole project (GCC) in build-asan/, and its suite
 # without the heavy and Slurm tests, with leak detection on. Any report fails the test that triggered it.
-#   bash scripts/sanitize.sh                 # configure, build, ctest -LE 'heavy|slurm'
+#   bash scripts/sanitize.sh                 # configure, build, ctest -LE 'heavy|slurm|python'
 #   bash scripts/sanitize.sh -L fast         # extra arguments go to ctest (here: only the fast tests)
 #   SANITIZE_JOBS=2 bash scripts/sanitize.sh # parallel build and test jobs (default: all CPUs)
 #   SANITIZE_BUILD_ONLY=1 bash scripts/sanitize.sh
@@ -28,5 +28,6 @@ cmake --build "$dir" -j "$jobs" --target "${targets[@]}"
 export ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:abort_on_error=0:strict_init_order=1:check_initialization_order=1${ASAN_OPTIONS:+:$ASAN_OPTIONS}"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1${UBSAN_OPTIONS:+:$UBSAN_OPTIONS}"
 export LSAN_OPTIONS="suppressions=$PWD/scripts/sanitize-lsan.supp:print_suppressions=0${LSAN_OPTIONS:+:$LSAN_OPTIONS}"
-# Sanitized code runs several times slower: the suite's own timeouts are scaled.
-ctest --test-dir "$dir" -LE 'heavy|slurm' -j "$jobs" --timeout 3000 --output-on-failure "$@"
+# Sanitized code runs several times slower: the suite's own timeouts are scaled. The Python test is left out: the
+# interpreter is not instrumented, and the ASan runtime must come first in a process (it refuses to load the module).
+ctest --test-dir "$dir" -LE 'heavy|slurm|python' -j "$jobs" --timeout 3000 --output-on-failure "$@"
