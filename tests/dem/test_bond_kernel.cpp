@@ -130,8 +130,8 @@ TEST(BondKernel, VectorKernelMatchesTheScalarLaw) {
     // Rounding, compounded over 20 steps. The bond force k_n A (d - d0) cancels: d - d0 is ~1e-3 d here, so one
     // ulp of the centre distance d (5e-20 m of 0.4 mm; the kernel and the scalar law sum the dot product in
     // another FMA order) is already ~1e-13 of the largest force (k_n A = 9e4 N/m, |F| ~ 0.05 N). Up to ten ulps:
-    // the -O3 build differs by 3e-13, the sanitizer build (scripts/sanitize.sh, -O2, other products contracted into
-    // FMAs) by 5.3e-13; a wrong term of the law would differ by 1e-3 or more.
+    // the plain build differs by 3e-13, the sanitizer build (scripts/sanitize.sh: instrumented code inlines and
+    // contracts other products into FMAs) by 5.3e-13; a wrong term of the law would differ by 1e-3 or more.
     const double rel = 1e-12;
     expect_close(a.force, b.force, rel, "force");
     expect_close(a.torque, b.torque, rel, "torque");
