@@ -131,6 +131,24 @@ void record_run_start(Result& r, const dem::Simulation& sim, const dem::StalkSta
   r.time_step = sim.time_step_report();
   r.threads = threads;
 }
+// The run's bookkeeping in its summary.json (the same keys in every protocol's): sizes, steps and their cost, the
+// time step and its limit, wall time, threads and the quasi-static check.
+template <class Result>
+void add_run_record(nlohmann::json& j, const Result& r) {
+  j["particles"] = r.particles;
+  j["bonds"] = r.bonds;
+  j["steps"] = r.steps;
+  j["particle_steps"] = static_cast<double>(r.particles) * static_cast<double>(r.steps);
+  j["dt_s"] = r.dt;
+  j["dt_limit_s"] = r.time_step.limit;
+  j["dt_limiting_term"] = r.time_step.limiting;
+  j["wall_s"] = r.wall_s;
+  j["threads"] = r.threads;
+  j["kinetic_to_work_max"] = r.kinetic_to_work_max;
+  j["kinetic_to_work_to_peak_max"] = r.kinetic_to_work_to_peak_max;
+  j["kinetic_to_work_bound"] = kQuasiStaticBound;
+  j["quasi_static"] = r.quasi_static;
+}
 // The largest kinetic-to-work ratio over the samples past kEnergyCheckFromStroke of the stroke: over the whole run
 // and up to the headline peak at `peak_travel` (`travel_of(point)` reads a curve point's tool travel; points carry
 // `kinetic` and `work`).

@@ -126,12 +126,7 @@ TensileResult run_tensile(const TensileSpec& spec, const TensileProgress& progre
   sim.initialize();
 
   TensileResult res;
-  res.particles = stalk.stats.particles;
-  res.bonds = stalk.stats.bonds;
-  res.stalk = stalk.stats;
-  res.dt = sim.dt();
-  res.time_step = sim.time_step_report();
-  res.threads = omp_get_max_threads();
+  record_run_start(res, sim, stalk.stats, omp_get_max_threads());
   res.grip_gap = gap;
   res.gauge_length = gauge0;
   res.gripped_left = static_cast<int>(left.size());
@@ -206,14 +201,9 @@ TensileResult run_tensile(const TensileSpec& spec, const TensileProgress& progre
   res.youngs_modulus_r2 = e.r2;
   res.youngs_modulus_grips = fit_line(eps_grips, sig).slope;
   res.poisson_ratio = -fit_line(eps, lat).slope;
-  const auto ktw = kinetic_to_work(res.curve, travel, travel, [](const TensilePoint& p) { return p.travel; });
-  res.kinetic_to_work_max = ktw.max;
-  res.kinetic_to_work_to_peak_max = ktw.to_peak_max;
-  res.quasi_static = ktw.quasi_static();
-  res.breaks = sim.breaks();
-  res.broken_bonds = static_cast<int>(res.breaks.size());
-  for (const auto& b : res.breaks) ++res.broken_by_mode[dem::to_string(b.mode)];
-  res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  // the whole stroke counts as loading up to its "peak", the last sample
+  record_run_end(res, sim, travel, travel, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+                 [](const TensilePoint& p) { return p.travel; });
   res.state_hash = sim.state_hash();
   return res;
 }
@@ -237,20 +227,9 @@ nlohmann::json TensileResult::summary(const TensileSpec& spec) const {
   j["gauge_slab_particles"] = gauge_particles;
   j["gauge_section_particles"] = section_particles;
   j["section_area_m2"] = 0.25 * dem::kPi * spec.stalk.diameter * spec.stalk.diameter;
-  j["particles"] = particles;
-  j["bonds"] = bonds;
   j["broken_bonds"] = broken_bonds;
   j["broken_bonds_by_mode"] = broken_by_mode;
-  j["steps"] = steps;
-  j["particle_steps"] = static_cast<double>(particles) * static_cast<double>(steps);
-  j["dt_s"] = dt;
-  j["dt_limit_s"] = time_step.limit;
-  j["dt_limiting_term"] = time_step.limiting;
-  j["wall_s"] = wall_s;
-  j["threads"] = threads;
-  j["kinetic_to_work_max"] = kinetic_to_work_max;
-  j["kinetic_to_work_bound"] = kQuasiStaticBound;
-  j["quasi_static"] = quasi_static;
+  add_run_record(j, *this);
   j["grip_speed_m_per_s"] = spec.speed;
   j["local_damping"] = spec.local_damping;
   j["bond_torque_feedback"] = spec.bond_torque_feedback;

@@ -40,6 +40,22 @@ std::vector<std::string> with(std::vector<std::string> args, const std::vector<s
 
 nlohmann::json summary_of(const fs::path& dir) { return nlohmann::json::parse(test::read_text(dir / "summary.json")); }
 
+// The run continued in `resumed` ended as the uninterrupted one in `plain`: the same state_hash and steps, its curve
+// file (`curve`: curve.csv, series.csv) and breaks.csv byte for byte, continued from a step inside the stroke, and its
+// checkpoint gone.
+void expect_resumed_as_uninterrupted(const fs::path& plain, const fs::path& resumed, const std::string& curve) {
+  const nlohmann::json a = summary_of(plain), b = summary_of(resumed);
+  EXPECT_EQ(b["state_hash"], a["state_hash"]);
+  EXPECT_EQ(b["steps"], a["steps"]);
+  EXPECT_TRUE(a["resumed_from_step"].is_null());
+  ASSERT_TRUE(b["resumed_from_step"].is_number_integer());
+  EXPECT_GT(b["resumed_from_step"].get<long long>(), 0);
+  EXPECT_LT(b["resumed_from_step"].get<long long>(), b["steps"].get<long long>());
+  EXPECT_EQ(test::read_text(resumed / curve), test::read_text(plain / curve));
+  EXPECT_EQ(test::read_text(resumed / "breaks.csv"), test::read_text(plain / "breaks.csv"));
+  EXPECT_FALSE(fs::exists(resumed / "checkpoint")) << "a finished run's checkpoint goes";
+}
+
 TEST(CheckpointCli, BendKilledAfterItsFirstCheckpointAndResumedEndsAsTheUninterruptedRun) {
   const fs::path root = test::fresh_dir("checkpoint_cli");
   const fs::path plain = root / "plain", killed = root / "killed";
@@ -69,17 +85,8 @@ TEST(CheckpointCli, BendKilledAfterItsFirstCheckpointAndResumedEndsAsTheUninterr
 
   ASSERT_EQ(run({"bend", "--resume", killed.string(), "--threads", "1"}, root / "resumed.log"), 0)
       << test::read_text(root / "resumed.log");
-  const nlohmann::json a = summary_of(plain), b = summary_of(killed);
-  EXPECT_EQ(b["state_hash"], a["state_hash"]);
-  EXPECT_EQ(b["F_max_N"], a["F_max_N"]);
-  EXPECT_EQ(b["steps"], a["steps"]);
-  EXPECT_TRUE(a["resumed_from_step"].is_null());
-  ASSERT_TRUE(b["resumed_from_step"].is_number_integer());
-  EXPECT_GT(b["resumed_from_step"].get<long long>(), 0);
-  EXPECT_LT(b["resumed_from_step"].get<long long>(), b["steps"].get<long long>());
-  EXPECT_EQ(test::read_text(killed / "curve.csv"), test::read_text(plain / "curve.csv"));
-  EXPECT_EQ(test::read_text(killed / "breaks.csv"), test::read_text(plain / "breaks.csv"));
-  EXPECT_FALSE(fs::exists(killed / "checkpoint")) << "a finished run's checkpoint goes";
+  expect_resumed_as_uninterrupted(plain, killed, "curve.csv");
+  EXPECT_EQ(summary_of(killed)["F_max_N"], summary_of(plain)["F_max_N"]);
 
   // A finished run has nothing to resume.
   EXPECT_EQ(run({"bend", "--resume", killed.string()}, root / "again.log"), 0);
@@ -95,7 +102,6 @@ TEST(CheckpointCli, SigtermOrSigintStopsTheRunWithALastCheckpointThatResumesToTh
   const fs::path plain = root / "plain";
   ASSERT_EQ(run(with({"bend", "--out", plain.string(), "--threads", "1"}, kBendArgs), root / "plain.log"), 0)
       << test::read_text(root / "plain.log");
-  const nlohmann::json a = summary_of(plain);
   for (const int sig : {SIGTERM, SIGINT}) {
     const std::string name = sig == SIGTERM ? "SIGTERM" : "SIGINT";
     const fs::path dir = root / name, log = root / (name + ".log");
@@ -119,13 +125,8 @@ TEST(CheckpointCli, SigtermOrSigintStopsTheRunWithALastCheckpointThatResumesToTh
 
     ASSERT_EQ(run({"bend", "--resume", dir.string(), "--threads", "1"}, root / (name + "_resumed.log")), 0)
         << test::read_text(root / (name + "_resumed.log"));
-    const nlohmann::json b = summary_of(dir);
-    EXPECT_EQ(b["state_hash"], a["state_hash"]) << name;
-    EXPECT_EQ(b["steps"], a["steps"]) << name;
-    ASSERT_TRUE(b["resumed_from_step"].is_number_integer()) << name;
-    EXPECT_GT(b["resumed_from_step"].get<long long>(), 0) << name;
-    EXPECT_EQ(test::read_text(dir / "curve.csv"), test::read_text(plain / "curve.csv")) << name;
-    EXPECT_FALSE(fs::exists(dir / "checkpoint")) << name;
+    SCOPED_TRACE(name);
+    expect_resumed_as_uninterrupted(plain, dir, "curve.csv");
   }
   fs::remove_all(root);
 }
@@ -245,17 +246,8 @@ TEST(CheckpointCli, PickKilledAfterItsFirstCheckpointAndResumedEndsAsTheUninterr
 
   ASSERT_EQ(run({"pick", "--resume", killed.string(), "--threads", "1"}, root / "resumed.log"), 0)
       << test::read_text(root / "resumed.log");
-  const nlohmann::json a = summary_of(plain), b = summary_of(killed);
-  EXPECT_EQ(b["state_hash"], a["state_hash"]);
-  EXPECT_EQ(b["steps"], a["steps"]);
-  EXPECT_EQ(b["grip_force_mean_N"], a["grip_force_mean_N"]);
-  EXPECT_TRUE(a["resumed_from_step"].is_null());
-  ASSERT_TRUE(b["resumed_from_step"].is_number_integer());
-  EXPECT_GT(b["resumed_from_step"].get<long long>(), 0);
-  EXPECT_LT(b["resumed_from_step"].get<long long>(), b["steps"].get<long long>());
-  EXPECT_EQ(test::read_text(killed / "series.csv"), test::read_text(plain / "series.csv"));
-  EXPECT_EQ(test::read_text(killed / "breaks.csv"), test::read_text(plain / "breaks.csv"));
-  EXPECT_FALSE(fs::exists(killed / "checkpoint")) << "a finished run's checkpoint goes";
+  expect_resumed_as_uninterrupted(plain, killed, "series.csv");
+  EXPECT_EQ(summary_of(killed)["grip_force_mean_N"], summary_of(plain)["grip_force_mean_N"]);
   EXPECT_EQ(run({"pick", "--resume", killed.string()}, root / "again.log"), 0);
   EXPECT_NE(test::read_text(root / "again.log").find("nothing to resume"), std::string::npos);
 
