@@ -12,12 +12,14 @@
 #include "lab/bend_test.h"
 #include "lab/calibration.h"
 #include "lab/shear_test.h"
+#include "lab/tensile_test.h"
 
 namespace stalklab::app {
 
 struct RunProtocolSettings {
   double probe_speed = lab::BendSpec{}.probe_speed;   // [m/s] bending
   double blade_speed = lab::ShearSpec{}.blade_speed;  // [m/s] shear
+  double tensile_speed = lab::TensileSpec{}.speed;    // [m/s] tensile (grip speed)
   std::string stalk_file;                             // --stalk for the runs (the other stalk fields); empty: default
   // Bending responses are the linear zero-speed limit (lab::linear_zero_speed_limit) of a run at probe_speed and
   // one at half of it, run in the same batch; the summary keeps both.
@@ -26,14 +28,14 @@ struct RunProtocolSettings {
   bool accept_non_quasi_static = false;
 };
 
-// Runs each batch of requests as `stalklab bend|shear --out RUNS/<test>_s<seed>_<key> --threads 1 ...` through
+// Runs each batch of requests as `stalklab bend|shear|tensile --out RUNS/<test>_s<seed>_<key> --threads 1 ...` through
 // `engine` (apps/run_engine.h: -j processes here, or one Slurm job array per batch); finished runs (their
 // summary.json exists) are reused, and runs with a checkpoint continue from it.
 lab::Executor make_process_executor(const std::filesystem::path& runs_dir, const dem::StalkSpec& stalk,
                                     const RunProtocolSettings& settings, std::shared_ptr<RunExecutor> engine);
 
 struct CalibrateOptions {
-  std::string what = "all";              // bending | shear | all
+  std::string what = "all";              // bending | shear | all | elasticity | targets
   std::string out = "out/calibration";
   // engine, -j, --dry-run, checkpoints, Slurm's options: each stage's batch of runs is one job array on Slurm
   EngineOptions run;
@@ -45,6 +47,9 @@ struct CalibrateOptions {
   bool direct_only = false;              // skip the response-surface stages: direct search from the start file
   bool verify_only = false;              // no designs, no search: verify the start file's bond set as it is
   std::string stalk_file;                // the start file, also passed to every run; empty: the default stalk
+  int elasticity_seeds = 2;              // packings of every elasticity-stage evaluation
+  int strength_seeds = 2;                // packings of every strength-stage evaluation (targets)
+  int scale_evaluations = 4;             // evaluations of each scale stage at most
   int verify_seeds = 3;                  // packings of the verification
   bool check_rate = true;                // verification also at half the loading speed (one seed)
   std::string levels_bending;            // CSV levels table (code,kn_N_per_m3,kt_N_per_m3,Rj_m); empty: built-in

@@ -28,8 +28,11 @@ std::vector<bool> feedback_settings(const std::string& text) {
 
 // ---- calibrate, validate ----
 void add_calibrate_options(CLI::App* cmd, CalibrateOptions& o) {
-  cmd->add_option("what", o.what, "bending | shear | all")->capture_default_str()
-      ->check(CLI::IsMember({"bending", "shear", "all"}));
+  cmd->add_option("what", o.what,
+                  "bending | shear | all (the response surfaces and the direct search), elasticity (k_n, k_t to the "
+                  "tensile modulus) | targets (the modulus, then the bending strength by the strength level; the "
+                  "shear force verified)")
+      ->capture_default_str()->check(CLI::IsMember({"bending", "shear", "all", "elasticity", "targets"}));
   cmd->add_option("--out", o.out, "output folder (report.md, calibration.json, designs, plots, runs/)")
       ->capture_default_str();
   add_engine_options(cmd, o.run);  // each stage's batch of runs is one Slurm job array
@@ -58,6 +61,15 @@ void add_calibrate_options(CLI::App* cmd, CalibrateOptions& o) {
       ->check(CLI::ExistingFile);
   cmd->add_option("--verify-seeds", o.verify_seeds, "packings of the verification runs")->capture_default_str()
       ->check(CLI::Range(2, 50));
+  cmd->add_option("--elasticity-seeds", o.elasticity_seeds,
+                  "elasticity and targets: packings of every tensile evaluation of the stiffness multiplier")
+      ->capture_default_str()->check(CLI::Range(1, 20));
+  cmd->add_option("--strength-seeds", o.strength_seeds,
+                  "targets: packings of every bending evaluation of the strength multiplier")
+      ->capture_default_str()->check(CLI::Range(1, 20));
+  cmd->add_option("--scale-evaluations", o.scale_evaluations,
+                  "elasticity and targets: evaluations of each multiplier's power-law search at most")
+      ->capture_default_str()->check(CLI::Range(1, 20));
   cmd->add_flag("!--no-rate-check", o.check_rate, "skip the half-speed rerun of the verification");
   cmd->add_flag("--bending-zero-speed", o.protocol.bending_zero_speed, kZeroSpeedHelp);
   cmd->add_flag("--accept-non-quasi-static", o.protocol.accept_non_quasi_static, kAcceptDynamicHelp);

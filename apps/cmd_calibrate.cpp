@@ -1,5 +1,5 @@
-// `stalklab calibrate bending|shear|all` and `stalklab validate`: the calibration workflow of
-// lab/calibration_workflow.h with every simulation a separate `stalklab bend` or `stalklab shear` process (one thread
+// `stalklab calibrate bending|shear|all|elasticity|targets` and `stalklab validate`: the calibration workflow of
+// lab/calibration_workflow.h with every simulation a separate `stalklab bend`, `shear` or `tensile` process (one thread
 // each, -j at a time); this file prints its progress and writes its report, tables, plots and files.
 // Each run lives in OUT/runs/<test>_<key>/ (key = hash of its arguments) with its summary.json, curve and log,
 // so an interrupted calibration started again reuses every finished run.
@@ -32,18 +32,18 @@ std::string num(double v) { return format_number(v); }
 // Arguments of one protocol run for a request (without --out).
 std::vector<std::string> run_args(const lab::RunRequest& q, const dem::StalkSpec& stalk, const RunProtocolSettings& ps) {
   std::vector<std::string> a;
-  a.push_back(q.test == lab::CalibTest::kBending ? "bend" : "shear");
-  a.insert(a.end(), {"--threads", "1", "--diameter-mm", num(stalk.diameter * 1e3), "--length-mm", num(stalk.length * 1e3),
-                     "--particle-radius-mm", num(stalk.particle_radius * 1e3), "--packing",
+  const bool tensile = q.test == lab::CalibTest::kTensile;
+  a.push_back(q.test == lab::CalibTest::kBending ? "bend" : tensile ? "tensile" : "shear");
+  a.insert(a.end(), {"--threads", "1", "--diameter-mm", num(stalk.diameter * 1e3)});
+  // The tensile test pulls the paper's 20 mm segment (its own default length), not the whole stalk.
+  if (!tensile) a.insert(a.end(), {"--length-mm", num(stalk.length * 1e3)});
+  a.insert(a.end(), {"--particle-radius-mm", num(stalk.particle_radius * 1e3), "--packing",
                      stalk.packing == dem::Packing::kFcc ? "fcc" : "random", "--seed", std::to_string(q.seed),
                      "--kn", num(q.bond.normal_stiffness), "--kt", num(q.bond.shear_stiffness), "--sigma-max",
                      num(q.bond.tensile_strength), "--tau-max", num(q.bond.shear_strength), "--bond-radius-mm",
                      num(q.bond.radius * 1e3), "--torque-feedback", q.torque_feedback ? "on" : "off"});
-  if (q.test == lab::CalibTest::kBending) {
-    a.insert(a.end(), {"--speed-mm-per-s", num(ps.probe_speed * 1e3)});
-  } else {
-    a.insert(a.end(), {"--speed-mm-per-s", num(ps.blade_speed * 1e3)});
-  }
+  const double speed = q.test == lab::CalibTest::kBending ? ps.probe_speed : tensile ? ps.tensile_speed : ps.blade_speed;
+  a.insert(a.end(), {"--speed-mm-per-s", num(speed * 1e3)});
   if (stalk.has_rind_bonds())  // explicit, so that the run's cache key covers them
     a.insert(a.end(), {"--rind-thickness-mm", num(stalk.rind_thickness * 1e3), "--rind-stiffness-factor",
                        num(stalk.rind_stiffness_factor), "--rind-strength-factor", num(stalk.rind_strength_factor)});
@@ -109,7 +109,7 @@ lab::Executor make_process_executor(const fs::path& runs_dir, const dem::StalkSp
         std::ifstream in(pj[n].done_file);
         r.summary = nlohmann::json::parse(in);
         refuse_invalid_run(r.summary, RunAcceptance{ps.accept_non_quasi_static});
-        r.value = r.summary.at(pq[n]->test == lab::CalibTest::kBending ? "sigma_c_Pa" : "F_max_N").get<double>();
+        r.value = r.summary.at(lab::response_key(pq[n]->test)).get<double>();
         r.ok = std::isfinite(r.value);
         if (!r.ok) r.error = "non-finite response in " + pj[n].done_file.string();
       } catch (const std::exception& e) {
@@ -189,8 +189,8 @@ void plot_stage(const fs::path& dir, const lab::DesignStageResult& r, std::vecto
   std::string why;
   std::ostringstream pts;
   for (int i = 0; i < r.natural.rows(); ++i) pts << r.surface.fitted[i] << ' ' << r.responses[i].value << "\n";
-  const double scale = r.spec.test == CalibTest::kBending ? 1e-6 : 1.0;
-  const char* unit = r.spec.test == CalibTest::kBending ? "sigma_c [MPa]" : "F_max [N]";
+  const double scale = r.spec.test == CalibTest::kShear ? 1.0 : 1e-6;
+  const char* unit = r.spec.test == CalibTest::kBending ? "sigma_c [MPa]" : r.spec.test == CalibTest::kShear ? "F_max [N]" : "E [MPa]";
   std::ostringstream g;
   g << "set title '" << name << " design: observed vs fitted (quadratic surface)'\nset xlabel 'fitted " << unit
     << "'\nset ylabel 'observed " << unit << "'\nset key top left\nset grid\n$d << EOD\n" << pts.str()
@@ -231,13 +231,13 @@ std::string bond_line(const dem::BondParams& b) {
   return buf;
 }
 
-// Response scale and unit of a test in the progress and the report: sigma_c in MPa, F_max in N.
+// Response scale and unit of a test in the progress and the report: sigma_c and E in MPa, F_max in N.
 struct ResponseUnit {
   double scale;
   const char* unit;
 };
 ResponseUnit response_unit(CalibTest t) {
-  return t == CalibTest::kBending ? ResponseUnit{1e-6, "MPa"} : ResponseUnit{1.0, "N"};
+  return t == CalibTest::kShear ? ResponseUnit{1.0, "N"} : ResponseUnit{1e-6, "MPa"};
 }
 
 const char* stage_title(const lab::DesignStageSpec& spec) {
@@ -263,6 +263,25 @@ std::string strength_scaling_text(const lab::StrengthScalingBound& sb, const lab
   return b;
 }
 
+std::string fields_text(const std::vector<lab::BondField>& fields) {
+  std::string t;
+  for (lab::BondField f : fields) t += (t.empty() ? "" : ", ") + std::string(lab::to_string(f));
+  return t;
+}
+
+// What a scale evaluation's runs say beside the response: Poisson's ratio of the tensile runs.
+std::string extra_of(const lab::ScaleEvaluation& e) {
+  std::vector<double> nu;
+  for (const lab::RunResponse& x : e.responses)
+    if (x.summary.contains("nu") && x.summary["nu"].is_number()) nu.push_back(x.summary["nu"].get<double>());
+  if (nu.empty()) return "";
+  double m, sd;
+  lab::mean_sd(nu, m, sd);
+  char b[64];
+  std::snprintf(b, sizeof b, "; Poisson's ratio %.3f", m);
+  return b;
+}
+
 // The progress of one setting on stdout as its stages start and finish; each design stage's table and plots are
 // written as soon as the stage is done, so that a later stage's failure keeps them.
 class SettingProgress final : public lab::CalibrationObserver {
@@ -270,6 +289,25 @@ class SettingProgress final : public lab::CalibrationObserver {
   SettingProgress(std::string tag, fs::path dir) : tag_(std::move(tag)), dir_(std::move(dir)) {}
   const std::vector<std::string>& plot_notes() const { return plot_notes_; }
 
+  void scale_started(const lab::ScaleStageSpec& spec) override {
+    const ResponseUnit u = response_unit(spec.test);
+    std::printf("\n[%s] %s stage: %s by one multiplier of (%s), %d packings per evaluation, at most %d "
+                "evaluations, target %.4g %s within %.1f %% (the stage aims at half of it)\n", tag_.c_str(),
+                spec.name.c_str(), lab::to_string(spec.test), fields_text(spec.fields).c_str(),
+                static_cast<int>(spec.seeds.size()), spec.max_evaluations, spec.target * u.scale, u.unit,
+                100 * spec.tolerance);
+    std::fflush(stdout);
+  }
+  void scale_finished(const lab::ScaleStageResult& r) override {
+    const ResponseUnit u = response_unit(r.spec.test);
+    for (std::size_t i = 0; i < r.history.size(); ++i) {
+      const lab::ScaleEvaluation& e = r.history[i];
+      std::printf("  evaluation %zu: x%.4f -> %.4g %s (SD %.3g), %+.2f %%%s\n", i + 1, e.multiplier, e.mean * u.scale,
+                  u.unit, e.sd * u.scale, 100 * e.relative_error, extra_of(e).c_str());
+    }
+    std::printf("[%s] %s stage %s: %s\n", tag_.c_str(), r.spec.name.c_str(),
+                r.converged ? "converged" : "NOT converged (the best evaluation is kept)", bond_line(r.bond).c_str());
+  }
   void design_started(const lab::DesignStageSpec& spec) override {
     const ResponseUnit u = response_unit(spec.test);
     std::printf("\n[%s] %s: %d runs (%d centre runs, every run its own packing), target %.4g %s\n", tag_.c_str(),
@@ -366,6 +404,34 @@ void design_markdown(std::ostream& md, const lab::DesignStageResult& r, const st
      << "_surface.png)\n\n";
 }
 
+void scale_markdown(std::ostream& md, const lab::ScaleStageResult& r) {
+  const ResponseUnit u = response_unit(r.spec.test);
+  md << "### " << (r.spec.test == CalibTest::kTensile ? "Elasticity" : "Strength level") << ": ("
+     << fields_text(r.spec.fields) << ") by one multiplier to the " << lab::to_string(r.spec.test) << " target\n\n"
+     << "Target " << r.spec.target * u.scale << " " << u.unit << " within " << 100 * r.spec.tolerance
+     << " % (the stage aims at half of it); every evaluation on the same " << r.spec.seeds.size()
+     << " packings (seeds " << r.spec.seeds.front() << ".." << r.spec.seeds.back()
+     << "); a power-law search (response ~ multiplier^p, p = 1 at first, then the secant slope).\n\n"
+     << "| evaluation | multiplier | mean [" << u.unit << "] | SD | error |" << (r.spec.test == CalibTest::kTensile ? " Poisson's ratio |" : "")
+     << "\n|---|---|---|---|---|" << (r.spec.test == CalibTest::kTensile ? "---|" : "") << "\n";
+  for (std::size_t i = 0; i < r.history.size(); ++i) {
+    const lab::ScaleEvaluation& e = r.history[i];
+    char b[240];
+    std::snprintf(b, sizeof b, "| %zu%s | %.4f | %.4g | %.3g | %+.2f %% |", i + 1, i == r.best ? " (best)" : "",
+                  e.multiplier, e.mean * u.scale, e.sd * u.scale, 100 * e.relative_error);
+    md << b;
+    if (r.spec.test == CalibTest::kTensile) {
+      const std::string nu = extra_of(e);
+      md << " " << (nu.empty() ? "" : nu.substr(nu.rfind(' ') + 1)) << " |";
+    }
+    md << "\n";
+  }
+  md << "\n" << (r.converged ? "Converged" : "**Not converged** (the best evaluation is kept)") << ": "
+     << bond_line(r.bond) << ".";
+  if (std::isfinite(r.exponent)) md << " Measured exponent p = " << format_number(r.exponent) << ".";
+  md << "\n\n";
+}
+
 void direct_markdown(std::ostream& md, const lab::DirectStageResult& r, bool after_designs) {
   const lab::DirectStageSpec& d = r.spec;
   md << "### Direct search on the simulator, both targets at once\n\nNLopt BOBYQA over log multipliers of the "
@@ -405,7 +471,8 @@ void verification_markdown(std::ostream& md, const lab::SettingCalibration& s, c
   md << "### Verification\n\nThe simulator at the result, packing seeds " << seeds.front() << ".." << seeds.back()
      << " (not used above): " << bond_line(s.bond) << "\n\n| test | mean | SD | 95 % CI of the mean | target | error | "
      << "tolerance | passed | packings for a CI within the tolerance |\n|---|---|---|---|---|---|---|---|---|\n";
-  for (const std::optional<lab::VerificationResult>* vp : {&s.bending_verification, &s.shear_verification}) {
+  for (const std::optional<lab::VerificationResult>* vp :
+       {&s.tensile_verification, &s.bending_verification, &s.shear_verification}) {
     if (!*vp) continue;
     const lab::VerificationResult& v = **vp;
     const ResponseUnit u = response_unit(v.test);
@@ -447,6 +514,11 @@ std::string setting_markdown(const lab::SettingCalibration& s, const lab::Calibr
   std::ostringstream md;
   md << "## Bond torque feedback " << (s.torque_feedback ? "on" : "off") << "\n\nStart: " << bond_line(s.start)
      << "\n\n";
+  for (const std::optional<lab::ScaleStageResult>* st : {&s.elasticity_stage, &s.strength_stage})
+    if (*st) scale_markdown(md, **st);
+  if (plan.sequential && plan.shear)
+    md << "### Shear\n\nVerified, not fitted: the parameter the blade force calibrates is the fine zone's particle "
+          "radius, which this plan keeps as the stalk file gives it.\n\n";
   for (const std::optional<lab::DesignStageResult>* d : {&s.bending_design, &s.shear_design})
     if (*d) design_markdown(md, **d, tag);
   if (plan.verify_only) {
@@ -465,14 +537,19 @@ std::string setting_markdown(const lab::SettingCalibration& s, const lab::Calibr
 
 // The workflow's plan from the command's options.
 lab::CalibrationPlan plan_of(const CalibrateOptions& opt) {
-  return {.bending = opt.what != "shear", .shear = opt.what != "bending", .direct_only = opt.direct_only,
+  const bool sequential = opt.what == "targets", elasticity = sequential || opt.what == "elasticity";
+  return {.bending = opt.what != "shear" && opt.what != "elasticity",
+          .shear = opt.what != "bending" && opt.what != "elasticity", .elasticity = elasticity,
+          .sequential = sequential, .direct_only = opt.direct_only,
           .verify_only = opt.verify_only,
           .bending_levels = opt.levels_bending.empty() ? lab::builtin_bending_levels()
                                                        : lab::levels_from_file(opt.levels_bending),
           .shear_levels = opt.levels_shear.empty() ? lab::builtin_shear_levels()
                                                    : lab::levels_from_file(opt.levels_shear),
           .bending_centre = opt.bending_centre, .shear_centre = opt.shear_centre, .direct_seeds = opt.direct_seeds,
-          .max_evaluations = opt.max_evaluations, .verify_seeds = opt.verify_seeds, .check_rate = opt.check_rate,
+          .max_evaluations = opt.max_evaluations, .elasticity_seeds = opt.elasticity_seeds,
+          .strength_seeds = opt.strength_seeds, .scale_evaluations = opt.scale_evaluations,
+          .verify_seeds = opt.verify_seeds, .check_rate = opt.check_rate,
           .bending_zero_speed = opt.protocol.bending_zero_speed};
 }
 
@@ -493,6 +570,7 @@ SettingReport calibrate_and_report(const CalibrateOptions& opt, bool feedback, c
   RunProtocolSettings half = ps;
   half.probe_speed *= 0.5;
   half.blade_speed *= 0.5;
+  half.tensile_speed *= 0.5;
   const lab::Executor slow = make_process_executor(out / "runs", stalk, half, engine);
   const lab::CalibrationPlan plan = plan_of(opt);
   SettingProgress progress(tag, dir);
@@ -505,8 +583,12 @@ SettingReport calibrate_and_report(const CalibrateOptions& opt, bool feedback, c
 }  // namespace
 
 int run_calibrate_command(const CalibrateOptions& opt) {
-  if (opt.what != "bending" && opt.what != "shear" && opt.what != "all")
-    throw std::invalid_argument("calibrate: '" + opt.what + "' (valid: bending, shear, all)");
+  if (opt.what != "bending" && opt.what != "shear" && opt.what != "all" && opt.what != "elasticity" &&
+      opt.what != "targets")
+    throw std::invalid_argument("calibrate: '" + opt.what + "' (valid: bending, shear, all, elasticity, targets)");
+  if (opt.direct_only && (opt.what == "elasticity" || opt.what == "targets"))
+    throw std::invalid_argument("calibrate " + opt.what + " --direct-only: the " + opt.what + " plan runs no direct "
+                                "search (it would move the stiffness the tensile modulus fixes)");
   if (opt.direct_only && (opt.what != "all" || opt.max_evaluations == 0))
     throw std::invalid_argument("calibrate --direct-only: the direct search needs both tests ('all') and "
                                 "--max-evaluations > 0 (got '" + opt.what + "', " +
@@ -542,8 +624,12 @@ int run_calibrate_command(const CalibrateOptions& opt) {
   all["probe_speed_m_per_s"] = ps.probe_speed;
   all["bending_zero_speed"] = ps.bending_zero_speed;
   all["blade_speed_m_per_s"] = ps.blade_speed;
+  all["tensile_speed_m_per_s"] = ps.tensile_speed;
   std::ostringstream md;
-  md << "# StalkLab calibration (" << opt.what << ")\n\nTargets: bending strength 6.75 MPa within 2 %, maximum shear "
+  md << "# StalkLab calibration (" << opt.what << ")\n\nTargets: "
+     << (plan_of(opt).elasticity ? "Young's modulus 325 MPa within 5 % (the paper's tensile tests; tensile at " +
+                                       format_number(ps.tensile_speed) + " m/s), " : std::string())
+     << "bending strength 6.75 MPa within 2 %, maximum shear "
         "force 8.62 N within 3 % (paper Table 1 and its shear tests). Bending at "
      << ps.probe_speed << " m/s"
      << (ps.bending_zero_speed ? " and half of it, each bending response the linear zero-speed limit of the two" : "")
@@ -561,7 +647,7 @@ int run_calibrate_command(const CalibrateOptions& opt) {
       return 0;
     }
     all[fb ? "feedback_on" : "feedback_off"] = r.result.to_json();
-    for (const auto* vp : {&r.result.bending_verification, &r.result.shear_verification}) {
+    for (const auto* vp : {&r.result.tensile_verification, &r.result.bending_verification, &r.result.shear_verification}) {
       if (!*vp) continue;
       const lab::VerificationResult& v = **vp;
       char b[200];
@@ -618,17 +704,17 @@ int run_validate_command(const ValidateOptions& opt) {
   RunProtocolSettings ps = opt.protocol;
   if (ps.stalk_file.empty() && !opt.stalk_file.empty()) ps.stalk_file = opt.stalk_file;
   if (!opt.json_only) {
-    std::printf("validate: %s, bond torque feedback %s, %d packings, runs in %s\n", p.source.c_str(),
+    std::printf("validate: %s (bending, shear and tensile), bond torque feedback %s, %d packings, runs in %s\n", p.source.c_str(),
                 opt.torque_feedback ? "on" : "off", opt.seeds, (out / "runs").string().c_str());
     std::fflush(stdout);
   }
   const lab::Executor run = make_process_executor(out / "runs", stalk, ps,
                                                   make_run_executor(opt.run, out / "slurm", "stalklab-validate"));
   std::vector<lab::RunRequest> req;
-  for (CalibTest t : {CalibTest::kBending, CalibTest::kShear})
+  for (CalibTest t : {CalibTest::kBending, CalibTest::kShear, CalibTest::kTensile})
     for (int s = 1; s <= opt.seeds; ++s) req.push_back({t, stalk.bond, static_cast<std::uint64_t>(s), opt.torque_feedback});
   const std::vector<lab::RunResponse> res = run(req);
-  std::vector<double> bend, shear;
+  std::vector<double> bend, shear, modulus, poisson;
   std::string errors;
   for (std::size_t i = 0; i < req.size(); ++i) {
     if (!res[i].ok) {
@@ -636,27 +722,43 @@ int run_validate_command(const ValidateOptions& opt) {
                 res[i].error + "\n";
       continue;
     }
-    (req[i].test == CalibTest::kBending ? bend : shear).push_back(res[i].value);
+    (req[i].test == CalibTest::kBending ? bend : req[i].test == CalibTest::kShear ? shear : modulus).push_back(res[i].value);
+    if (req[i].test == CalibTest::kTensile) poisson.push_back(res[i].summary.value("nu", std::nan("")));
   }
   if (!errors.empty()) throw std::runtime_error("validate: runs failed:\n" + errors);
-  double bm, bs, sm, ss;
+  double bm, bs, sm, ss, em, es, nm, ns;
   lab::mean_sd(bend, bm, bs);
   lab::mean_sd(shear, sm, ss);
+  lab::mean_sd(modulus, em, es);
+  lab::mean_sd(poisson, nm, ns);
+  // one packing has no scatter to report: null, not a zero that reads as "no scatter"
+  auto sd_or_null = [&](double sd) { return opt.seeds > 1 ? nlohmann::json(sd) : nlohmann::json(nullptr); };
   nlohmann::ordered_json j;
   j["sigma_c_Pa"] = bm;
-  // one packing has no scatter to report: null, not a zero that reads as "no scatter"
-  j["sigma_c_sd_Pa"] = bend.size() > 1 ? nlohmann::json(bs) : nlohmann::json(nullptr);
+  j["sigma_c_sd_Pa"] = sd_or_null(bs);
   j["F_shear_max_N"] = sm;
-  j["F_shear_max_sd_N"] = shear.size() > 1 ? nlohmann::json(ss) : nlohmann::json(nullptr);
+  j["F_shear_max_sd_N"] = sd_or_null(ss);
+  j["E_Pa"] = em;
+  j["E_sd_Pa"] = sd_or_null(es);
+  j["nu"] = nm;
+  j["nu_sd"] = sd_or_null(ns);
   j["sigma_c_target_Pa"] = lab::kPaperBendingStrength;
   j["F_shear_max_target_N"] = lab::kPaperShearForce;
   j["sigma_c_relative_error"] = bm / lab::kPaperBendingStrength - 1.0;
   j["F_shear_max_relative_error"] = sm / lab::kPaperShearForce - 1.0;
+  j["E_target_Pa"] = lab::kPaperYoungsModulus;
+  j["E_relative_error"] = em / lab::kPaperYoungsModulus - 1.0;
+  j["nu_measured"] = lab::kPaperPoissonRatio;  // reported beside the model's, not a target
+  const lab::ValidationVerdict verdict = lab::validation_verdict(bend, shear, modulus);
+  j["verified"] = verdict.verified;
+  j["verification"] = verdict.to_json();
   // What a common strength factor could reach from here (null when a mean is not positive, e.g. no blade force).
   const std::optional<lab::StrengthScalingBound> bound = lab::paper_strength_scaling_bound(bm, sm);
   j["strength_scaling_bound"] = bound ? nlohmann::json(bound->to_json()) : nlohmann::json(nullptr);
   j["sigma_c_values_Pa"] = bend;
   j["F_shear_max_values_N"] = shear;
+  j["E_values_Pa"] = modulus;
+  j["nu_values"] = poisson;
   j["seeds"] = opt.seeds;
   j["bond_torque_feedback"] = opt.torque_feedback;
   j["stalk_parameters"] = p.source;

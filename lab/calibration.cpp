@@ -15,7 +15,23 @@
 
 namespace stalklab::lab {
 
-const char* to_string(CalibTest t) { return t == CalibTest::kBending ? "bending" : "shear"; }
+const char* to_string(CalibTest t) {
+  switch (t) {
+    case CalibTest::kBending: return "bending";
+    case CalibTest::kShear: return "shear";
+    case CalibTest::kTensile: return "tensile";
+  }
+  return "?";
+}
+
+const char* response_key(CalibTest t) {
+  switch (t) {
+    case CalibTest::kBending: return "sigma_c_Pa";
+    case CalibTest::kShear: return "F_max_N";
+    case CalibTest::kTensile: return "E_Pa";
+  }
+  return "?";
+}
 
 const char* to_string(BondField f) {
   switch (f) {
@@ -67,6 +83,15 @@ void mean_sd(const std::vector<double>& v, double& mean, double& sd) {
   double ss = 0.0;
   for (double x : v) ss += (x - mean) * (x - mean);
   sd = std::sqrt(ss / static_cast<double>(v.size() - 1));
+}
+
+double ci95_relative_of(const std::vector<double>& values, double target) {
+  if (values.size() < 2) return std::numeric_limits<double>::quiet_NaN();
+  double mean, sd;
+  mean_sd(values, mean, sd);
+  const double n = static_cast<double>(values.size());
+  const double t = boost::math::quantile(boost::math::students_t(n - 1.0), 0.975);
+  return t * sd / std::sqrt(n) / target;
 }
 
 nlohmann::json bond_to_json(const dem::BondParams& b) {
@@ -155,7 +180,7 @@ DesignStageResult run_design_stage(const DesignStageSpec& spec, const Executor& 
   std::vector<std::string> names;
   for (const Factor& f : spec.factors) names.push_back(f.name);
   FitOptions fo;
-  fo.response_name = spec.test == CalibTest::kBending ? "sigma_c_Pa" : "F_max_N";
+  fo.response_name = response_key(spec.test);
   r.surface = fit_response_surface(spec.coded, y, names, spec.model, fo);
   r.optimum = minimize_relative_error(r.surface, spec.target);
   r.bond = spec.base;
@@ -308,6 +333,92 @@ nlohmann::json DirectStageResult::to_json() const {
           {"bond", bond_to_json(bond)}};
 }
 
+void ScaleStageSpec::validate() const {
+  auto bad = [&](const std::string& field, const std::string& valid) {
+    throw std::invalid_argument("scale stage '" + name + "': " + field + " (valid: " + valid + ")");
+  };
+  if (fields.empty()) bad("no bond field to scale", "one or more of kn, kt, R_B, sigma_max, tau_max");
+  if (seeds.empty()) bad("no packing seed", ">= 1 seed");
+  if (!(target > 0.0) || !std::isfinite(target)) bad("target " + std::to_string(target), "a positive number");
+  if (!(tolerance > 0.0 && tolerance < 1.0)) bad("tolerance " + std::to_string(tolerance), "in (0, 1)");
+  if (!(exponent > 0.0) || !std::isfinite(exponent)) bad("exponent " + std::to_string(exponent), "> 0");
+  if (max_evaluations < 1) bad("max_evaluations " + std::to_string(max_evaluations), ">= 1");
+  if (!(lower > 0.0 && lower <= 1.0 && upper >= 1.0 && std::isfinite(upper)))
+    bad("multiplier bounds [" + std::to_string(lower) + ", " + std::to_string(upper) + "]", "0 < lower <= 1 <= upper");
+}
+
+ScaleStageResult run_scale_stage(const ScaleStageSpec& spec, const Executor& run) {
+  spec.validate();
+  ScaleStageResult r;
+  r.spec = spec;
+  r.exponent = std::numeric_limits<double>::quiet_NaN();
+  auto bond_at = [&](double m) {
+    dem::BondParams b = spec.start;
+    for (BondField f : spec.fields) set(b, f, get(spec.start, f) * m);
+    return b;
+  };
+  auto evaluate = [&](double m) {
+    std::vector<RunRequest> req;
+    for (std::uint64_t s : spec.seeds) req.push_back({spec.test, bond_at(m), s, spec.torque_feedback});
+    ScaleEvaluation e;
+    e.multiplier = m;
+    e.responses = run(req);
+    require_all_ok(spec.name + " stage, evaluation " + std::to_string(r.history.size() + 1), req, e.responses);
+    std::vector<double> v;
+    for (const RunResponse& x : e.responses) v.push_back(x.value);
+    mean_sd(v, e.mean, e.sd);
+    if (!(e.mean > 0.0))
+      throw CalibrationError(spec.name + " stage: the mean " + to_string(spec.test) + " response at multiplier " +
+                             std::to_string(m) + " is " + std::to_string(e.mean) +
+                             " (a power-law search needs a positive response)");
+    e.relative_error = e.mean / spec.target - 1.0;
+    r.history.push_back(e);
+  };
+  const double aim = 0.5 * spec.tolerance;
+  double p = spec.exponent;
+  double m = 1.0;
+  evaluate(m);
+  while (std::abs(r.history.back().relative_error) > aim &&
+         static_cast<int>(r.history.size()) < spec.max_evaluations) {
+    const std::size_t n = r.history.size();
+    if (n >= 2) {
+      const ScaleEvaluation& a = r.history[n - 2];
+      const ScaleEvaluation& b = r.history[n - 1];
+      const double slope = std::log(b.mean / a.mean) / std::log(b.multiplier / a.multiplier);
+      if (std::isfinite(slope)) {
+        r.exponent = slope;
+        p = std::clamp(slope, 0.2 * spec.exponent, 5.0 * spec.exponent);
+      }
+    }
+    const double next = std::clamp(r.history.back().multiplier * std::pow(spec.target / r.history.back().mean, 1.0 / p),
+                                   spec.lower, spec.upper);
+    if (next == r.history.back().multiplier) break;  // at a bound and still pushed past it
+    evaluate(next);
+  }
+  for (std::size_t i = 1; i < r.history.size(); ++i)
+    if (std::abs(r.history[i].relative_error) < std::abs(r.history[r.best].relative_error)) r.best = i;
+  r.bond = bond_at(r.history[r.best].multiplier);
+  r.converged = std::abs(r.history[r.best].relative_error) <= aim;
+  return r;
+}
+
+nlohmann::json ScaleStageResult::to_json() const {
+  nlohmann::json hist = nlohmann::json::array();
+  for (const ScaleEvaluation& e : history) {
+    nlohmann::json values = nlohmann::json::array();
+    for (const RunResponse& x : e.responses) values.push_back(x.value);
+    hist.push_back({{"multiplier", e.multiplier}, {"values", values}, {"mean", e.mean}, {"sd", e.sd},
+                    {"relative_error", e.relative_error}});
+  }
+  nlohmann::json f = nlohmann::json::array();
+  for (BondField b : spec.fields) f.push_back(to_string(b));
+  return {{"stage", spec.name}, {"test", to_string(spec.test)}, {"fields", f}, {"start", bond_to_json(spec.start)},
+          {"target", spec.target}, {"tolerance", spec.tolerance}, {"seeds", spec.seeds},
+          {"bounds", {spec.lower, spec.upper}}, {"evaluations", hist}, {"best", best},
+          {"multiplier", history.empty() ? nlohmann::json(nullptr) : nlohmann::json(history[best].multiplier)},
+          {"exponent_measured", number_or_null(exponent)}, {"converged", converged}, {"bond", bond_to_json(bond)}};
+}
+
 VerificationResult verify(CalibTest test, const dem::BondParams& bond, bool torque_feedback,
                           const std::vector<std::uint64_t>& seeds, double target, double tolerance,
                           const Executor& run) {
@@ -324,11 +435,7 @@ VerificationResult verify(CalibTest test, const dem::BondParams& bond, bool torq
   mean_sd(v.values, v.mean, v.sd);
   v.relative_error = v.mean / target - 1.0;
   v.passed = std::abs(v.relative_error) <= tolerance;
-  const double n = static_cast<double>(v.values.size());
-  if (v.values.size() >= 2) {
-    const double t = boost::math::quantile(boost::math::students_t(n - 1.0), 0.975);
-    v.ci95_relative = t * v.sd / std::sqrt(n) / target;
-  }
+  v.ci95_relative = ci95_relative_of(v.values, target);
   if (v.values.size() >= 2 && v.sd > 0.0 && tolerance > 0.0) {
     const double k = 1.959963985 * v.sd / (tolerance * target);
     v.packings_for_tolerance = static_cast<int>(std::ceil(k * k));

@@ -34,8 +34,11 @@
 
 namespace stalklab::lab {
 
-enum class CalibTest { kBending, kShear };
-const char* to_string(CalibTest t);
+// The protocols a calibration runs: three-point bending (response sigma_c [Pa]), the blade shear test (F_max [N])
+// and the tensile test (Young's modulus E [Pa], lab/tensile_test.h).
+enum class CalibTest { kBending, kShear, kTensile };
+const char* to_string(CalibTest t);       // "bending", "shear", "tensile"
+const char* response_key(CalibTest t);    // the summary.json key of the response: sigma_c_Pa, F_max_N, E_Pa
 
 // A bond parameter that a factor sets.
 enum class BondField { kNormalStiffness, kShearStiffness, kRadius, kTensileStrength, kShearStrength };
@@ -56,7 +59,7 @@ struct RunRequest {
 
 struct RunResponse {
   bool ok = false;
-  double value = 0.0;                    // bending: sigma_c [Pa]; shear: F_max [N]
+  double value = 0.0;                    // bending: sigma_c [Pa]; shear: F_max [N]; tensile: E [Pa]
   std::string error;                     // when !ok
   nlohmann::json summary;                // the run's summary.json (may be empty)
 };
@@ -155,6 +158,52 @@ struct DirectStageResult {
 
 DirectStageResult run_direct_stage(const DirectStageSpec& spec, const Executor& run);
 
+// ---- scale stage: one target, one multiplier ----
+// One response set by one multiplier of a group of bond fields (their ratios stay): the stiffness pair (k_n, k_t)
+// sets the tensile modulus, the strength pair (sigma_max, tau_max) the bending strength. Each evaluation averages
+// the same packings (common random numbers, so that the packing scatter does not move the search). The search
+// assumes a power law, response ~ m^p: the first step takes p = spec.exponent (1 for both pairs: a bonded network's
+// modulus is linear in the bond stiffness at a fixed k_t/k_n, and an elastic-brittle network's failure load is
+// linear in a common strength factor), every later one the secant slope of log response on log m of the last two
+// evaluations (kept within [0.2, 5] p, so that noise cannot send it far). It stops once the mean is within half the
+// tolerance (so that the verification on other packings has the other half for the packing scatter) or after
+// max_evaluations. Multipliers stay within [lower, upper].
+struct ScaleStageSpec {
+  std::string name;                      // "elasticity", "strength"
+  CalibTest test = CalibTest::kTensile;
+  std::vector<BondField> fields;         // multiplied together
+  dem::BondParams start;                 // the multiplier is relative to this
+  std::vector<std::uint64_t> seeds;      // packings of every evaluation
+  bool torque_feedback = true;
+  double target = 0.0;                   // response units (E [Pa], sigma_c [Pa], F_max [N])
+  double tolerance = 0.05;               // relative; the stage aims at half of it
+  double exponent = 1.0;                 // d log(response) / d log(m) assumed for the first step (> 0)
+  int max_evaluations = 4;               // >= 1
+  double lower = 0.05, upper = 20.0;     // bounds of the multiplier
+  // Throws std::invalid_argument naming the field and what would be valid.
+  void validate() const;
+};
+
+struct ScaleEvaluation {
+  double multiplier = 1.0;
+  std::vector<RunResponse> responses;    // one per seed
+  double mean = 0.0, sd = 0.0;           // of the responses' values
+  double relative_error = 0.0;           // mean / target - 1
+};
+
+struct ScaleStageResult {
+  ScaleStageSpec spec;
+  std::vector<ScaleEvaluation> history;
+  std::size_t best = 0;                  // the evaluation nearest the target
+  dem::BondParams bond;                  // start with the best multiplier
+  double exponent = 0.0;                 // the last secant slope measured (NaN with one evaluation)
+  bool converged = false;                // the best mean is within half the tolerance
+  nlohmann::json to_json() const;
+};
+
+// Throws CalibrationError naming the failed runs when a run fails, std::invalid_argument for a bad spec.
+ScaleStageResult run_scale_stage(const ScaleStageSpec& spec, const Executor& run);
+
 // ---- verification ----
 struct VerificationResult {
   CalibTest test = CalibTest::kBending;
@@ -205,6 +254,10 @@ StrengthScalingBound strength_scaling_bound(double bending_mean, double bending_
 // The bound against the paper's two targets and the calibration's tolerances; none when a mean is not positive
 // (e.g. a blade that met no force), since such a pair has no ratio.
 std::optional<StrengthScalingBound> paper_strength_scaling_bound(double bending_mean, double shear_mean);
+
+// The 95 % confidence half-width of the mean of `values` (Student t, n - 1 DOF) as a fraction of `target`; NaN for
+// fewer than two values.
+double ci95_relative_of(const std::vector<double>& values, double target);
 
 // Mean and sample standard deviation (0 for fewer than two values).
 void mean_sd(const std::vector<double>& v, double& mean, double& sd);

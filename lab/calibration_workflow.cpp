@@ -1,10 +1,14 @@
 #include "lab/calibration_workflow.h"
 
+#include <cmath>
+#include <limits>
 #include <stdexcept>
+#include <tuple>
 
 #include "lab/bend_test.h"
 #include "lab/design_table.h"
 #include "lab/shear_test.h"
+#include "lab/tensile_test.h"
 
 namespace stalklab::lab {
 
@@ -46,17 +50,78 @@ std::vector<std::uint64_t> CalibrationPlan::verification_seeds() const {
 }
 
 double paper_target(CalibTest test) {
-  return test == CalibTest::kBending ? kPaperBendingStrength : kPaperShearForce;
+  switch (test) {
+    case CalibTest::kBending: return kPaperBendingStrength;
+    case CalibTest::kShear: return kPaperShearForce;
+    case CalibTest::kTensile: return kPaperYoungsModulus;
+  }
+  return 0.0;
 }
 
-double tolerance_of(CalibTest test) { return test == CalibTest::kBending ? kBendingTolerance : kShearTolerance; }
+double tolerance_of(CalibTest test) {
+  switch (test) {
+    case CalibTest::kBending: return kBendingTolerance;
+    case CalibTest::kShear: return kShearTolerance;
+    case CalibTest::kTensile: return kElasticityTolerance;
+  }
+  return 0.0;
+}
+
+ValidationVerdict validation_verdict(const std::vector<double>& bending, const std::vector<double>& shear,
+                                     const std::vector<double>& tensile) {
+  ValidationVerdict v;
+  v.verified = true;
+  const double none = std::numeric_limits<double>::quiet_NaN();
+  for (auto [test, values, bound] : {std::tuple{CalibTest::kTensile, &tensile, none},
+                                     std::tuple{CalibTest::kBending, &bending, kBendingCiBound},
+                                     std::tuple{CalibTest::kShear, &shear, kShearCiBound}}) {
+    ValidationCheck c;
+    c.test = test;
+    c.packings = static_cast<int>(values->size());
+    c.target = paper_target(test);
+    c.tolerance = tolerance_of(test);
+    c.ci_bound = bound;
+    if (values->empty()) {
+      c.ci95_relative = none;
+      v.checks.push_back(c);
+      v.verified = false;
+      continue;
+    }
+    double sd;
+    mean_sd(*values, c.mean, sd);
+    c.relative_error = c.mean / c.target - 1.0;
+    c.ci95_relative = ci95_relative_of(*values, c.target);
+    c.within_tolerance = std::abs(c.relative_error) <= c.tolerance;
+    const bool has_ci = std::isfinite(c.ci95_relative);
+    c.ci_within_bound = std::isnan(bound) || (has_ci && c.ci95_relative <= bound);
+    c.target_in_ci = has_ci && std::abs(c.relative_error) <= c.ci95_relative;
+    c.passed = c.within_tolerance && c.ci_within_bound && (std::isnan(bound) || c.target_in_ci);
+    v.verified = v.verified && c.passed;
+    v.checks.push_back(c);
+  }
+  return v;
+}
+
+nlohmann::json ValidationVerdict::to_json() const {
+  nlohmann::json j = nlohmann::json::object();
+  auto num = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); };
+  for (const ValidationCheck& c : checks)
+    j[to_string(c.test)] = {{"packings", c.packings}, {"mean", c.mean}, {"target", c.target},
+                            {"relative_error", c.relative_error}, {"tolerance", c.tolerance},
+                            {"ci95_relative", num(c.ci95_relative)}, {"ci95_bound", num(c.ci_bound)},
+                            {"within_tolerance", c.within_tolerance}, {"ci_within_bound", c.ci_within_bound},
+                            {"target_in_ci", c.target_in_ci}, {"passed", c.passed}};
+  return j;
+}
 
 nlohmann::json SettingCalibration::to_json() const {
   nlohmann::json j;
+  if (elasticity_stage) j["elasticity_stage"] = elasticity_stage->to_json();
+  if (strength_stage) j["strength_stage"] = strength_stage->to_json();
   for (const std::optional<DesignStageResult>* d : {&bending_design, &shear_design})
     if (*d) j[(*d)->spec.name + "_design"] = (*d)->to_json();
   if (direct) j["direct"] = direct->to_json();
-  for (const std::optional<VerificationResult>* v : {&bending_verification, &shear_verification})
+  for (const std::optional<VerificationResult>* v : {&tensile_verification, &bending_verification, &shear_verification})
     if (*v) j[std::string("verification_") + to_string((*v)->test)] = (*v)->to_json();
   if (strength_bound) j["strength_scaling_bound"] = strength_bound->to_json();
   for (const RateCheck& c : rate_checks) {
@@ -73,7 +138,13 @@ nlohmann::json SettingCalibration::to_json() const {
 SettingCalibration calibrate_setting(const CalibrationPlan& plan, const dem::BondParams& start, bool torque_feedback,
                                      const Executor& run, const Executor& run_half_speed,
                                      CalibrationObserver* observer) {
-  if (!plan.bending && !plan.shear) throw std::invalid_argument("calibration plan: neither bending nor shear");
+  if (!plan.bending && !plan.shear && !plan.elasticity)
+    throw std::invalid_argument("calibration plan: no test (bending, shear or the elasticity stage)");
+  if (plan.sequential && !plan.elasticity)
+    throw std::invalid_argument("calibration plan: the sequential plan starts with the elasticity stage");
+  for (auto [name, n] : {std::pair{"elasticity_seeds", plan.elasticity_seeds}, {"strength_seeds", plan.strength_seeds},
+                         {"scale_evaluations", plan.scale_evaluations}})
+    if (n < 1) throw std::invalid_argument("calibration plan: " + std::string(name) + " " + std::to_string(n) + " (valid: >= 1)");
   if (plan.verify_seeds < 1)
     throw std::invalid_argument("calibration plan: verify_seeds " + std::to_string(plan.verify_seeds) +
                                 " (valid: >= 1)");
@@ -85,6 +156,33 @@ SettingCalibration calibrate_setting(const CalibrationPlan& plan, const dem::Bon
   R.torque_feedback = torque_feedback;
   R.start = start;
   dem::BondParams bond = start;
+
+  auto scale_stage = [&](std::string name, CalibTest test, std::vector<BondField> fields, std::uint64_t first_seed,
+                         int seeds) {
+    ScaleStageSpec spec;
+    spec.name = std::move(name);
+    spec.test = test;
+    spec.fields = std::move(fields);
+    spec.start = bond;
+    for (int s = 0; s < seeds; ++s) spec.seeds.push_back(first_seed + static_cast<std::uint64_t>(s));
+    spec.torque_feedback = torque_feedback;
+    spec.target = paper_target(test);
+    spec.tolerance = tolerance_of(test);
+    spec.max_evaluations = plan.scale_evaluations;
+    obs.scale_started(spec);
+    ScaleStageResult r = run_scale_stage(spec, run);
+    obs.scale_finished(r);
+    bond = r.bond;
+    return r;
+  };
+  if (plan.elasticity && !plan.verify_only)
+    R.elasticity_stage = scale_stage("elasticity", CalibTest::kTensile,
+                                     {BondField::kNormalStiffness, BondField::kShearStiffness}, kElasticityFirstSeed,
+                                     plan.elasticity_seeds);
+  if (plan.sequential && plan.bending && !plan.verify_only)
+    R.strength_stage = scale_stage("strength", CalibTest::kBending,
+                                   {BondField::kTensileStrength, BondField::kShearStrength}, kStrengthFirstSeed,
+                                   plan.strength_seeds);
 
   auto design = [&](const DesignStageSpec& spec) {
     obs.design_started(spec);
@@ -133,6 +231,7 @@ SettingCalibration calibrate_setting(const CalibrationPlan& plan, const dem::Bon
 
   // Verification with packings that no stage above used.
   std::vector<CalibTest> tests;
+  if (plan.elasticity) tests.push_back(CalibTest::kTensile);
   if (plan.bending) tests.push_back(CalibTest::kBending);
   if (plan.shear) tests.push_back(CalibTest::kShear);
   const std::vector<std::uint64_t> vseeds = plan.verification_seeds();
@@ -142,7 +241,8 @@ SettingCalibration calibrate_setting(const CalibrationPlan& plan, const dem::Bon
     const VerificationResult v = verify(t, bond, torque_feedback, vseeds, paper_target(t), tolerance_of(t), run);
     obs.verification_finished(v);
     R.passed = R.passed && v.passed;
-    (t == CalibTest::kBending ? R.bending_verification : R.shear_verification) = v;
+    (t == CalibTest::kBending ? R.bending_verification
+                              : t == CalibTest::kShear ? R.shear_verification : R.tensile_verification) = v;
   }
   // Whether a common strength factor could close both errors: the ratio of the two means decides it.
   if (R.bending_verification && R.shear_verification) {

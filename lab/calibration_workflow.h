@@ -4,12 +4,19 @@
 // progress and report; tests run it with synthetic executors.
 //
 // Order of the stages (each optional, as the plan says):
+//   0. elasticity stage: the stiffness pair (k_n, k_t) scaled together until the tensile modulus is E = 3.25e8 Pa
+//      (lab/tensile_test.h; their ratio, which sets Poisson's ratio, stays);
 //   1. bending response-surface stage: Box–Behnken over (k_n, k_t, R_B), strengths held at the shear levels' centre;
 //   2. shear response-surface stage: 3x3 over (sigma_max, tau_max), stiffness from stage 1;
 //   3. direct search on the simulator, both targets at once (needs both tests);
 //   4. verification of the result on packings no stage used, one test after the other;
 //   5. the strength-scaling bound of the two verified means (both tests only);
 //   6. the loading-rate check: the verification's first packing again at half the loading speed.
+// The sequential plan (`stalklab calibrate targets`) gives each parameter its own measurement: stage 0, then the
+// bending strength by one strength multiplier (sigma_max, tau_max together; a scale stage, lab/calibration.h),
+// which leaves the modulus alone; no response surface and no direct search (both move the stiffness, which the
+// modulus has fixed). The shear force is verified, not fitted: the parameter it calibrates is the fine zone's
+// particle radius, which a bond set does not hold.
 #pragma once
 
 #include <cstdint>
@@ -33,6 +40,9 @@ inline constexpr std::uint64_t kBendingDesignFirstSeed = 1000;
 inline constexpr std::uint64_t kShearDesignFirstSeed = 2000;
 inline constexpr std::uint64_t kDirectFirstSeed = 3000;
 inline constexpr std::uint64_t kVerificationFirstSeed = 1;
+inline constexpr std::uint64_t kElasticityFirstSeed = 4000;
+// The sequential plan's strength stage uses the bending design's range (a plan has one or the other).
+inline constexpr std::uint64_t kStrengthFirstSeed = kBendingDesignFirstSeed;
 // The rate check reruns the verification's first packing, whose full-speed run the verification made already.
 inline constexpr std::uint64_t kRateCheckSeed = kVerificationFirstSeed;
 
@@ -67,6 +77,8 @@ DesignLevels levels_from_file(const std::string& file);
 struct CalibrationPlan {
   bool bending = true;                   // calibrate and verify the bending strength (target 6.75 MPa)
   bool shear = true;                     // calibrate and verify the maximum shear force (target 8.62 N)
+  bool elasticity = false;               // stage 0 and the tensile verification (target E = 3.25e8 Pa within 5 %)
+  bool sequential = false;               // bending by a strength multiplier after stage 0; shear verified only
   bool direct_only = false;              // no response-surface stages: the direct search starts from the start set
   bool verify_only = false;              // no designs and no search: verify the start set as it is
   DesignLevels bending_levels = builtin_bending_levels();
@@ -75,20 +87,52 @@ struct CalibrationPlan {
   int shear_centre = 2;                  // centre runs of the shear design (>= 1)
   int direct_seeds = 1;                  // packings averaged per direct-search evaluation (>= 1)
   int max_evaluations = 8;               // direct-search budget (simulator evaluations); 0: no direct search
+  int elasticity_seeds = 2;              // packings of every elasticity-stage evaluation (>= 1)
+  int strength_seeds = 2;                // packings of every strength-stage evaluation (>= 1)
+  int scale_evaluations = 4;             // evaluations of each scale stage at most (>= 1)
   int verify_seeds = 3;                  // packings of the verification (>= 1): seeds 1..verify_seeds
   bool check_rate = true;                // the loading-rate check after the verification
   // The executor's bending responses are already linear zero-speed limits (of a run at the probe speed and one at
   // half of it), so the rate check adds no limit of its own.
   bool bending_zero_speed = false;
 
-  bool designs() const { return !direct_only && !verify_only; }
-  bool search() const { return bending && shear && max_evaluations > 0 && !verify_only; }
+  bool designs() const { return !direct_only && !verify_only && !sequential; }
+  bool search() const { return bending && shear && max_evaluations > 0 && !verify_only && !sequential; }
   std::vector<std::uint64_t> verification_seeds() const;  // kVerificationFirstSeed, +1, ... (verify_seeds of them)
 };
 
-// The paper's target of a test (sigma_c [Pa] or F_max [N]) and the calibration's relative tolerance on it.
+// The paper's target of a test (sigma_c [Pa], F_max [N] or E [Pa]) and the calibration's relative tolerance on it.
+inline constexpr double kElasticityTolerance = 0.05;
 double paper_target(CalibTest test);
 double tolerance_of(CalibTest test);     // kBendingTolerance or kShearTolerance
+
+// ---- the verdict on a set of measurements (stalklab validate) ----
+// A stalk is verified against every measurement when each test's mean over the packings lies within its tolerance
+// (tensile E 5 %, bending 2 %, shear 3 %), and for bending and shear the 95 % confidence half-width of the mean is
+// at most kBendingCiBound / kShearCiBound of the target with the target inside the interval (enough packings that
+// the means say something). Each test needs two packings or more for an interval.
+inline constexpr double kBendingCiBound = 0.03;
+inline constexpr double kShearCiBound = 0.04;
+
+struct ValidationCheck {
+  CalibTest test = CalibTest::kBending;
+  int packings = 0;
+  double mean = 0.0, target = 0.0, relative_error = 0.0, tolerance = 0.0;
+  double ci95_relative = 0.0;            // NaN with fewer than two packings
+  double ci_bound = 0.0;                 // NaN: no bound on the interval (tensile)
+  bool within_tolerance = false, ci_within_bound = false, target_in_ci = false;
+  bool passed = false;
+};
+
+struct ValidationVerdict {
+  std::vector<ValidationCheck> checks;   // tensile, bending, shear (those with values)
+  bool verified = false;                 // every test present and passed
+  nlohmann::json to_json() const;        // {"tensile": {...}, "bending": {...}, "shear": {...}}
+};
+
+// The verdict on the three tests' values (E [Pa], sigma_c [Pa], F_max [N]); a test without values fails.
+ValidationVerdict validation_verdict(const std::vector<double>& bending, const std::vector<double>& shear,
+                                     const std::vector<double>& tensile);
 
 // ---- the result ----
 // One test of the loading-rate check: the verification's first packing at full and at half the loading speed.
@@ -106,15 +150,16 @@ struct RateCheck {
 struct SettingCalibration {
   bool torque_feedback = true;
   dem::BondParams start;                 // the bond set the workflow started from
+  std::optional<ScaleStageResult> elasticity_stage, strength_stage;
   std::optional<DesignStageResult> bending_design, shear_design;
   std::optional<DirectStageResult> direct;
-  std::optional<VerificationResult> bending_verification, shear_verification;
+  std::optional<VerificationResult> bending_verification, shear_verification, tensile_verification;
   std::optional<StrengthScalingBound> strength_bound;  // both tests verified and both means positive
   std::vector<RateCheck> rate_checks;    // bending first; empty when the plan has no rate check
   dem::BondParams bond;                  // the result: the last stage's bond set, the one verified
   bool passed = false;                   // every verified test within its tolerance
 
-  // The setting's object in calibration.json: "<stage>_design", "direct", "verification_<test>",
+  // The setting's object in calibration.json: "elasticity_stage", "strength_stage", "<stage>_design", "direct", "verification_<test>",
   // "strength_scaling_bound", "rate_check_<test>" (successful checks only) where present, "bond", "passed".
   nlohmann::json to_json() const;
 };
@@ -124,6 +169,8 @@ struct SettingCalibration {
 class CalibrationObserver {
  public:
   virtual ~CalibrationObserver() = default;
+  virtual void scale_started(const ScaleStageSpec& /*spec*/) {}
+  virtual void scale_finished(const ScaleStageResult& /*result*/) {}
   virtual void design_started(const DesignStageSpec& /*spec*/) {}
   virtual void design_finished(const DesignStageResult& /*result*/) {}
   virtual void direct_started(const DirectStageSpec& /*spec*/) {}
@@ -139,8 +186,8 @@ class CalibrationObserver {
 // Runs the plan for one torque-feedback setting from `start`: every run through `run`, the rate check's
 // half-speed runs (both tests at half the loading speed) through `run_half_speed`, which may be empty when the
 // plan has no rate check. Throws CalibrationError when a stage's runs fail (lab/calibration.h) and
-// std::invalid_argument for a plan without a test, with verify_seeds < 1, or with a rate check but no half-speed
-// executor.
+// std::invalid_argument for a plan without a test, with verify_seeds (or a scale stage's seeds or evaluations) < 1,
+// a sequential plan without the elasticity stage, or a rate check but no half-speed executor.
 SettingCalibration calibrate_setting(const CalibrationPlan& plan, const dem::BondParams& start, bool torque_feedback,
                                      const Executor& run, const Executor& run_half_speed,
                                      CalibrationObserver* observer = nullptr);

@@ -13,6 +13,7 @@
 #include "lab/bend_test.h"
 #include "lab/calibration_workflow.h"
 #include "lab/shear_test.h"
+#include "lab/tensile_test.h"
 
 namespace stalklab::lab {
 namespace {
@@ -31,6 +32,9 @@ struct LoggedRun {
 // [-1, 1). The half-speed executor multiplies them by `half_speed_factor`.
 struct SyntheticStalk {
   double bending_at_centre = 1.0, shear_at_centre = 1.0;
+  // The tensile modulus: E at the centre's stiffness times (k_n)^0.7 (k_t)^0.1, so the stiffness pair's exponent
+  // is 0.8 (not the search's first guess of 1) and the strengths do not enter.
+  double tensile_at_centre = 0.2;
   double scatter = 0.01;
   double half_speed_factor = 0.97;
   std::string half_speed_error;          // non-empty: the half-speed bending runs fail with it
@@ -43,6 +47,10 @@ struct SyntheticStalk {
   double bending(const dem::BondParams& b) const {
     return kPaperBendingStrength * bending_at_centre * std::pow(b.normal_stiffness / 2.5e11, 0.6) *
            std::pow(b.radius / 0.16e-3, 0.5) * std::pow(b.tensile_strength / 1.2e7, 0.3);
+  }
+  double tensile(const dem::BondParams& b) const {
+    return kPaperYoungsModulus * tensile_at_centre * std::pow(b.normal_stiffness / 2.5e11, 0.7) *
+           std::pow(b.shear_stiffness / 0.8e11, 0.1);
   }
   double shear(const dem::BondParams& b) const {
     return kPaperShearForce * shear_at_centre * std::pow(b.tensile_strength / 1.2e7, 0.7) *
@@ -58,7 +66,9 @@ struct SyntheticStalk {
           r.error = half_speed_error;
         } else {
           r.ok = true;
-          r.value = (q.test == CalibTest::kBending ? bending(q.bond) : shear(q.bond)) * packing(q.seed) *
+          const double v = q.test == CalibTest::kBending ? bending(q.bond)
+                           : q.test == CalibTest::kShear ? shear(q.bond) : tensile(q.bond);
+          r.value = v * packing(q.seed) *
                     (half_speed ? half_speed_factor : 1.0);
         }
         res.push_back(r);
@@ -75,6 +85,8 @@ struct Recorder final : CalibrationObserver {
   std::vector<std::pair<std::string, std::size_t>> events;
 
   void note(std::string what) { events.emplace_back(std::move(what), log->size()); }
+  void scale_started(const ScaleStageSpec& s) override { note(s.name + " stage started"); }
+  void scale_finished(const ScaleStageResult& r) override { note(r.spec.name + " stage finished"); }
   void design_started(const DesignStageSpec& s) override { note(s.name + " design started"); }
   void design_finished(const DesignStageResult& r) override { note(r.spec.name + " design finished"); }
   void direct_started(const DirectStageSpec&) override { note("direct started"); }
@@ -349,7 +361,191 @@ TEST(CalibrationWorkflow, PlansThatCannotRunAreRefused) {
   plan.verify_seeds = 2;
   plan.bending = plan.shear = false;
   EXPECT_THROW(calibrate_setting(plan, centre_bond(), true, stalk.executor(false), Executor{}), std::invalid_argument);
+  plan.bending = true;
+  plan.sequential = true;  // without the elasticity stage it starts from
+  EXPECT_THROW(calibrate_setting(plan, centre_bond(), true, stalk.executor(false), Executor{}), std::invalid_argument);
+  plan.elasticity = true;
+  plan.elasticity_seeds = 0;
+  EXPECT_THROW(calibrate_setting(plan, centre_bond(), true, stalk.executor(false), Executor{}), std::invalid_argument);
   EXPECT_TRUE(stalk.log.empty());
+}
+
+// The sequential plan (`calibrate targets`): the stiffness pair to the tensile modulus, then the strength pair to the
+// bending strength, each on its own packings; no surface and no search; the three tests verified on packings 1..3;
+// the rate check covers the tensile test too. The modulus (E ~ m^0.8 here) needs the secant step: x5 first (p = 1),
+// then exactly on target; the strength (sigma_c ~ m^0.3, the synthetic law's sigma_max exponent) likewise.
+TEST(CalibrationWorkflow, TheTargetsPlanGivesEachParameterItsOwnMeasurement) {
+  SyntheticStalk stalk;
+  stalk.scatter = 0.0;
+  stalk.bending_at_centre = 0.5;
+  Recorder rec(stalk.log);
+  CalibrationPlan plan;
+  plan.elasticity = plan.sequential = true;
+  const dem::BondParams start = centre_bond();
+  const SettingCalibration r = calibrate_setting(plan, start, true, stalk.executor(false), stalk.executor(true), &rec);
+  EXPECT_EQ(rec.names(), (std::vector<std::string>{
+                             "elasticity stage started", "elasticity stage finished", "strength stage started",
+                             "strength stage finished", "tensile verification started",
+                             "tensile verification finished", "bending verification started",
+                             "bending verification finished", "shear verification started",
+                             "shear verification finished", "strength bound", "rate check started",
+                             "rate check finished"}));
+  ASSERT_TRUE(r.elasticity_stage && r.strength_stage && r.tensile_verification && r.bending_verification &&
+              r.shear_verification);
+  EXPECT_FALSE(r.bending_design || r.shear_design || r.direct);
+  const ScaleStageResult& e = *r.elasticity_stage;
+  EXPECT_EQ(e.spec.test, CalibTest::kTensile);
+  EXPECT_EQ(e.spec.target, kPaperYoungsModulus);
+  EXPECT_EQ(e.spec.tolerance, kElasticityTolerance);
+  EXPECT_EQ(e.spec.seeds, (std::vector<std::uint64_t>{4000, 4001}));
+  ASSERT_EQ(e.history.size(), 3u);
+  EXPECT_NEAR(e.history[1].multiplier, 5.0, 1e-12);                    // 1 / 0.2 with p = 1
+  EXPECT_NEAR(e.exponent, 0.8, 1e-12);                                 // the secant slope of the power law
+  EXPECT_NEAR(e.history[2].multiplier, std::pow(5.0, 1.0 / 0.8), 1e-9);  // exact on a power law
+  EXPECT_NEAR(e.history[2].relative_error, 0.0, 1e-12);
+  EXPECT_TRUE(e.converged);
+  // Only the stiffness pair moved, together: k_t/k_n and the strengths are the start's.
+  EXPECT_NEAR(e.bond.shear_stiffness / e.bond.normal_stiffness, start.shear_stiffness / start.normal_stiffness, 1e-15);
+  EXPECT_EQ(e.bond.tensile_strength, start.tensile_strength);
+  EXPECT_EQ(e.bond.radius, start.radius);
+  const ScaleStageResult& st = *r.strength_stage;
+  EXPECT_EQ(st.spec.test, CalibTest::kBending);
+  EXPECT_EQ(st.spec.start.normal_stiffness, e.bond.normal_stiffness);  // after the modulus
+  EXPECT_EQ(st.spec.seeds, (std::vector<std::uint64_t>{1000, 1001}));
+  EXPECT_TRUE(st.converged);
+  EXPECT_EQ(st.bond.normal_stiffness, e.bond.normal_stiffness);        // the strength leaves the modulus alone
+  EXPECT_NEAR(st.bond.shear_strength / st.bond.tensile_strength, start.shear_strength / start.tensile_strength, 1e-15);
+  for (const LoggedRun& q : rec.between("elasticity stage started", "elasticity stage finished"))
+    EXPECT_EQ(q.test, CalibTest::kTensile);
+  for (const LoggedRun& q : rec.between("strength stage started", "strength stage finished")) {
+    EXPECT_EQ(q.test, CalibTest::kBending);
+    EXPECT_TRUE(q.seed == 1000 || q.seed == 1001) << q.seed;
+  }
+  expect_consecutive_seeds(rec.between("tensile verification started", "tensile verification finished"),
+                           CalibTest::kTensile, 1, 3, "tensile verification");
+  EXPECT_TRUE(r.tensile_verification->passed);
+  EXPECT_NEAR(r.tensile_verification->mean, kPaperYoungsModulus, 1e-6 * kPaperYoungsModulus);
+  EXPECT_TRUE(r.bending_verification->passed);
+  EXPECT_EQ(r.bond.normal_stiffness, st.bond.normal_stiffness);
+  const std::vector<LoggedRun> rate = rec.between("rate check started", "rate check finished");
+  ASSERT_EQ(rate.size(), 6u);  // tensile, bending, shear at both speeds
+  EXPECT_EQ(rate[0].test, CalibTest::kTensile);
+  ASSERT_EQ(r.rate_checks.size(), 3u);
+  EXPECT_EQ(r.rate_checks[0].test, CalibTest::kTensile);
+  EXPECT_FALSE(r.rate_checks[0].linear_zero_speed);
+  const nlohmann::json j = r.to_json();
+  EXPECT_EQ(keys_of(j), (std::set<std::string>{"elasticity_stage", "strength_stage", "verification_tensile",
+                                                "verification_bending", "verification_shear", "strength_scaling_bound",
+                                                "rate_check_tensile", "rate_check_bending", "rate_check_shear", "bond",
+                                                "passed"}));
+  EXPECT_EQ(j["elasticity_stage"]["evaluations"].size(), 3u);
+  EXPECT_EQ(j["elasticity_stage"]["multiplier"].get<double>(), e.history[2].multiplier);
+}
+
+// The elasticity plan alone (`calibrate elasticity`): the modulus stage and its verification, nothing else.
+TEST(CalibrationWorkflow, TheElasticityPlanRunsOnlyTheTensileTest) {
+  SyntheticStalk stalk;
+  Recorder rec(stalk.log);
+  CalibrationPlan plan;
+  plan.elasticity = true;
+  plan.bending = plan.shear = false;
+  plan.check_rate = false;
+  const SettingCalibration r = calibrate_setting(plan, centre_bond(), true, stalk.executor(false), Executor{}, &rec);
+  EXPECT_EQ(rec.names(), (std::vector<std::string>{"elasticity stage started", "elasticity stage finished",
+                                                   "tensile verification started", "tensile verification finished"}));
+  for (const LoggedRun& q : stalk.log) EXPECT_EQ(q.test, CalibTest::kTensile);
+  // The packing factor (1 +- 1 %) is the same on the stage's packings at every evaluation: the verification on
+  // packings 1..3 lands within their spread of the target.
+  ASSERT_TRUE(r.tensile_verification);
+  EXPECT_NEAR(r.tensile_verification->relative_error, 0.0, 0.02);
+  EXPECT_TRUE(r.passed);
+}
+
+// The power-law search of a scale stage: bounds, failures and bad specs.
+TEST(ScaleStage, StopsAtItsBoundAndSaysItDidNotConverge) {
+  SyntheticStalk stalk;
+  stalk.scatter = 0.0;
+  stalk.tensile_at_centre = 1e-3;  // E would need the stiffness x 5623 (0.8 power): beyond the bound x20
+  ScaleStageSpec spec;
+  spec.name = "elasticity";
+  spec.test = CalibTest::kTensile;
+  spec.fields = {BondField::kNormalStiffness, BondField::kShearStiffness};
+  spec.start = centre_bond();
+  spec.seeds = {7};
+  spec.target = kPaperYoungsModulus;
+  spec.max_evaluations = 6;
+  const ScaleStageResult r = run_scale_stage(spec, stalk.executor(false));
+  ASSERT_EQ(r.history.size(), 2u);  // x1, then the bound x20; pushed past it again: stop
+  EXPECT_EQ(r.history[1].multiplier, spec.upper);
+  EXPECT_EQ(r.best, 1u);
+  EXPECT_FALSE(r.converged);
+  EXPECT_NEAR(r.bond.normal_stiffness, 20.0 * spec.start.normal_stiffness, 1e-3);
+  EXPECT_FALSE(r.to_json()["converged"].get<bool>());
+}
+
+TEST(ScaleStage, AFailedRunStopsTheStageAndABadSpecIsNamed) {
+  ScaleStageSpec spec;
+  spec.name = "strength";
+  spec.test = CalibTest::kBending;
+  spec.fields = {BondField::kTensileStrength};
+  spec.seeds = {1, 2};
+  spec.target = kPaperBendingStrength;
+  const Executor failing = [](const std::vector<RunRequest>& req) {
+    std::vector<RunResponse> res(req.size());
+    res[0] = {true, 1e6, "", {}};
+    res[1].error = "exit status 3";
+    return res;
+  };
+  try {
+    run_scale_stage(spec, failing);
+    FAIL() << "no error";
+  } catch (const CalibrationError& e) {
+    EXPECT_NE(std::string(e.what()).find("exit status 3"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("seed 2"), std::string::npos) << e.what();
+  }
+  for (auto change : {+[](ScaleStageSpec& s) { s.fields.clear(); }, +[](ScaleStageSpec& s) { s.seeds.clear(); },
+                      +[](ScaleStageSpec& s) { s.target = -1; }, +[](ScaleStageSpec& s) { s.tolerance = 1.5; },
+                      +[](ScaleStageSpec& s) { s.max_evaluations = 0; }, +[](ScaleStageSpec& s) { s.upper = 0.5; }}) {
+    ScaleStageSpec bad = spec;
+    change(bad);
+    try {
+      run_scale_stage(bad, failing);
+      FAIL() << "no error";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("scale stage 'strength'"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("valid"), std::string::npos) << e.what();
+    }
+  }
+}
+
+// The verdict of `stalklab validate`: every mean within its tolerance; for bending and shear the 95 % interval of
+// the mean within 3 % / 4 % of the target and holding the target. Values +-d around a mean m over four packings have
+// SD d sqrt(4/3), so the half-width is t(3) d sqrt(4/3) / 2 = 3.182 * 0.5774 d = 1.837 d.
+TEST(CalibrationWorkflow, ValidationVerdictNeedsEveryMeanAndNarrowIntervalsHoldingTheTargets) {
+  auto around = [](double mean, double d) { return std::vector<double>{mean - d, mean + d, mean - d, mean + d}; };
+  const double B = kPaperBendingStrength, S = kPaperShearForce, E = kPaperYoungsModulus;
+  const ValidationVerdict good = validation_verdict(around(B, 0.01 * B), around(S, 0.01 * S), around(1.04 * E, 0.01 * E));
+  EXPECT_TRUE(good.verified);
+  ASSERT_EQ(good.checks.size(), 3u);
+  EXPECT_EQ(good.checks[1].test, CalibTest::kBending);
+  EXPECT_NEAR(good.checks[1].ci95_relative, 3.182446305 * 0.01 * std::sqrt(4.0 / 3.0) / 2.0, 1e-8);
+  EXPECT_TRUE(good.checks[0].passed);  // E 4 % off: within 5 %, and no interval asked of it
+  // bending 1.5 % off (within 2 %) with a 0.9 % interval: the target lies outside it
+  const ValidationVerdict off = validation_verdict(around(1.015 * B, 0.005 * B), around(S, 0.01 * S), around(E, 0.0));
+  EXPECT_FALSE(off.verified);
+  EXPECT_TRUE(off.checks[1].within_tolerance);
+  EXPECT_FALSE(off.checks[1].target_in_ci);
+  // shear on target but scattered: a 4.6 % interval is over the 4 % bound
+  const ValidationVerdict wide = validation_verdict(around(B, 0.0), around(S, 0.025 * S), around(E, 0.0));
+  EXPECT_FALSE(wide.verified);
+  EXPECT_FALSE(wide.checks[2].ci_within_bound);
+  EXPECT_TRUE(wide.checks[1].passed);  // an exact mean has a zero interval that holds the target
+  // E 6 % off, or no tensile runs at all
+  EXPECT_FALSE(validation_verdict(around(B, 0.0), around(S, 0.0), around(1.06 * E, 0.0)).verified);
+  const ValidationVerdict none = validation_verdict(around(B, 0.0), around(S, 0.0), {});
+  EXPECT_FALSE(none.verified);
+  EXPECT_TRUE(none.to_json()["tensile"]["ci95_relative"].is_null());
+  EXPECT_FALSE(none.to_json()["tensile"]["passed"].get<bool>());
 }
 
 TEST(CalibrationWorkflow, LevelsNameTheBondParameters) {
