@@ -635,6 +635,8 @@ int run_calibrate_command(const CalibrateOptions& opt) {
      << (ps.bending_zero_speed ? " and half of it, each bending response the linear zero-speed limit of the two" : "")
      << ", shear at " << ps.blade_speed << " m/s. Start: " << start.source << ".\n\n";
   lab::StalkParameters result = start;
+  result.provenance.erase("shear_packing_sd_relative");  // only this calibration's own verification may set it
+  double shear_sd_relative = 0.0;  // of the feedback-on setting's shear verification
   bool passed = true;
   std::string verification_text;
   for (bool fb : opt.feedback) {
@@ -660,6 +662,8 @@ int run_calibrate_command(const CalibrateOptions& opt) {
     passed = passed && r.result.passed;
     if (fb) {
       result.spec.bond = r.result.bond;
+      if (const auto& v = r.result.shear_verification; v && v->values.size() >= 2 && v->mean > 0.0)
+        shear_sd_relative = v->sd / v->mean;
     } else {
       result.bond_feedback_off = r.result.bond;
     }
@@ -677,6 +681,9 @@ int run_calibrate_command(const CalibrateOptions& opt) {
                          {"verified", passed ? "yes" : "no"},
                          {"verification", verification_text},
                          {"version", STALKLAB_VERSION}};
+    // The blade force's packing scatter (SD / mean over the verification packings): the interval of a
+    // single-packing compare (apps/compare.h).
+    if (shear_sd_relative > 0.0) result.provenance["shear_packing_sd_relative"] = format_number(shear_sd_relative);
     write_file_atomic(target_file, to_stalk_toml(result, "StalkLab stalk parameters, written by `stalklab calibrate " +
                                                              opt.what + "` (see its report).\nThe default stalk of every "
                                                              "protocol uses this file."));

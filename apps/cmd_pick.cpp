@@ -199,33 +199,46 @@ int run_compare_command(const CompareOptions& opt) {
   ensure_directory(out / "designs");
   std::vector<CompareRow> rows;
   std::vector<PoolJob> jobs;
+  std::vector<std::size_t> row_of_job;  // the design (row) each job is a packing of
+  const lab::StalkParameters stalk_file = lab::default_stalk_parameters();
+  const std::uint64_t first_seed = stalk_file.spec.seed;
   for (const fs::path& f : files) {
     lab::Design d = load_for_run(f.string(), opt.quick, {});  // every file is checked before anything runs
     for (const auto& r : rows)
       if (r.design == d.spec.name)
         throw lab::DesignError(f.string() + ":design.name: '" + d.spec.name + "' is also the name of " + r.design_file);
-    PoolJob job;
-    job.label = d.spec.name;
-    job.args = {"pick", fs::absolute(f).string(), "--threads", "1"};
-    if (opt.quick) job.args.push_back("--quick");
-    if (opt.frames > 0) {
-      job.args.push_back("--frames");
-      job.args.push_back(std::to_string(opt.frames));
+    // One run per packing: the first on the stalk's own seed (no --seed: the run a single-packing compare makes),
+    // the others on the seeds after it. Frames for the first packing only.
+    for (int k = 0; k < opt.packings; ++k) {
+      PoolJob job;
+      job.label = opt.packings > 1 ? d.spec.name + " (packing " + std::to_string(k + 1) + ")" : d.spec.name;
+      job.args = {"pick", fs::absolute(f).string(), "--threads", "1"};
+      if (opt.quick) job.args.push_back("--quick");
+      if (k > 0) {
+        job.args.push_back("--seed");
+        job.args.push_back(std::to_string(first_seed + static_cast<std::uint64_t>(k)));
+      }
+      if (opt.frames > 0 && k == 0) {
+        job.args.push_back("--frames");
+        job.args.push_back(std::to_string(opt.frames));
+      }
+      // The folder's key covers the arguments and the design file's text, so an edited design runs again.
+      std::vector<std::string> key_parts = job.args;
+      key_parts.push_back(read_text(f));
+      key_parts.push_back(STALKLAB_VERSION);
+      key_parts.push_back(lab::default_stalk_file().string() + "\n" + read_text(lab::default_stalk_file()));
+      job.folder = out / "designs" / (d.spec.name + (k > 0 ? "_p" + std::to_string(k + 1) : std::string()) + "_" +
+                                      job_key(key_parts).substr(0, 8));
+      job.args.push_back("--out");
+      job.args.push_back(job.folder.string());
+      job.done_file = job.folder / "summary.json";
+      jobs.push_back(job);
+      row_of_job.push_back(rows.size());
     }
-    // The folder's key covers the arguments and the design file's text, so an edited design runs again.
-    std::vector<std::string> key_parts = job.args;
-    key_parts.push_back(read_text(f));
-    key_parts.push_back(STALKLAB_VERSION);
-    key_parts.push_back(lab::default_stalk_file().string() + "\n" + read_text(lab::default_stalk_file()));
-    job.folder = out / "designs" / (d.spec.name + "_" + job_key(key_parts).substr(0, 8));
-    job.args.push_back("--out");
-    job.args.push_back(job.folder.string());
-    job.done_file = job.folder / "summary.json";
-    jobs.push_back(job);
     CompareRow row;
     row.design = d.spec.name;
     row.design_file = f.string();
-    row.folder = job.folder;
+    row.folder = jobs[jobs.size() - static_cast<std::size_t>(opt.packings)].folder;
     rows.push_back(row);
   }
   const std::shared_ptr<RunExecutor> engine = make_run_executor(opt.run, out / "slurm", "stalklab-compare");
@@ -233,30 +246,46 @@ int run_compare_command(const CompareOptions& opt) {
     std::fputs(engine->plan(jobs).c_str(), stdout);
     return 0;
   }
-  std::printf("compare: %zu designs on the default stalk (%s)%s, %s; runs in %s (finished runs are "
-              "reused)\n", rows.size(), lab::default_stalk_file().string().c_str(),
+  std::printf("compare: %zu designs x %d packing%s on the default stalk (%s)%s, %s; runs in %s (finished runs are "
+              "reused)\n", rows.size(), opt.packings, opt.packings > 1 ? "s" : "", lab::default_stalk_file().string().c_str(),
               opt.quick ? ", QUICK preview (coarse stalk)" : "", engine->describe().c_str(),
               (out / "designs").string().c_str());
   std::fflush(stdout);
   const std::vector<PoolOutcome> outcomes = engine->run(jobs, [&](std::size_t i, const PoolOutcome& o) {
-    if (o.cached) std::printf("  %s: already done in %s, reused\n", rows[i].design.c_str(), rows[i].folder.string().c_str());
+    if (o.cached) std::printf("  %s: already done in %s, reused\n", jobs[i].label.c_str(), jobs[i].folder.string().c_str());
   });
   std::string stalk_source;
-  for (std::size_t i = 0; i < rows.size(); ++i) {
-    rows[i].ok = outcomes[i].ok;
-    rows[i].error = outcomes[i].error;
-    if (!rows[i].ok) continue;
-    try {
-      rows[i].summary = nlohmann::json::parse(read_text(jobs[i].done_file));
-      refuse_invalid_run(rows[i].summary);
-      if (stalk_source.empty()) stalk_source = rows[i].summary.value("stalk_source", "");
-    } catch (const std::exception& e) {
-      rows[i].ok = false;
-      rows[i].error = jobs[i].done_file.string() + ": " + e.what();
+  for (CompareRow& r : rows) r.ok = true;
+  for (std::size_t n = 0; n < jobs.size(); ++n) {
+    CompareRow& r = rows[row_of_job[n]];
+    if (!r.ok) continue;  // an earlier packing failed: the design failed
+    std::string error = outcomes[n].ok ? "" : outcomes[n].error;
+    nlohmann::json summary;
+    if (error.empty()) {
+      try {
+        summary = nlohmann::json::parse(read_text(jobs[n].done_file));
+        refuse_invalid_run(summary);
+        if (stalk_source.empty()) stalk_source = summary.value("stalk_source", "");
+      } catch (const std::exception& e) {
+        error = jobs[n].done_file.string() + ": " + e.what();
+      }
     }
+    if (!error.empty()) {
+      r.ok = false;
+      r.error = (opt.packings > 1 ? jobs[n].label + ": " : std::string()) + error;
+      r.packings.clear();
+      continue;
+    }
+    if (r.packings.empty()) r.summary = summary;
+    r.packings.push_back(std::move(summary));
   }
-  const std::vector<std::size_t> order = rank_designs(rows);
-  write_file_atomic(out / "results.csv", compare_results_csv(rows, order));
+  // Intervals: each design's own packings, or with one packing the stalk's pooled scatter.
+  const double pooled = pooled_shear_scatter(stalk_file.provenance);
+  std::vector<DesignStats> stats;
+  for (const CompareRow& r : rows) stats.push_back(design_stats(r, pooled));
+  const std::vector<std::size_t> order = rank_designs(rows, stats);
+  const std::vector<int> groups = tie_groups(rows, stats, order);
+  write_file_atomic(out / "results.csv", compare_results_csv(rows, order, stats));
 
   // Force–travel overlay of every design that ran.
   std::ostringstream gp;
@@ -274,7 +303,23 @@ int run_compare_command(const CompareOptions& opt) {
   const bool plotted = any && run_gnuplot(gp.str(), out / "force_travel_overlay.png", why);
 
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  const std::string table = compare_table(rows, order, false);
+  const std::string table = compare_table(rows, order, false, stats);
+  std::string interval_text;
+  if (opt.packings >= 2)
+    interval_text = "Every ranked metric is the mean over " + std::to_string(opt.packings) + " packings with its 95 % "
+                    "interval (fractions: Wilson; means: Student t)";
+  else if (std::isfinite(pooled))
+    interval_text = "One packing per design: the energy and force intervals (95 %) come from the stalk's pooled packing "
+                    "scatter, SD " + format_number(100 * pooled) + " % of the blade force over its calibration's "
+                    "verification packings (the same relative width for the energy); severance from one packing has "
+                    "Wilson's interval";
+  else
+    interval_text = "One packing per design and no pooled packing scatter in the stalk file: energy and force have no "
+                    "interval (use --packings N)";
+  int tie_count = 0;
+  for (std::size_t p = 1; p < groups.size(); ++p) tie_count += groups[p] == groups[p - 1] ? 1 : 0;
+  interval_text += ". A rank followed by \"=\" is tied with the design above: the intervals of the metric that orders "
+                   "them overlap (" + std::to_string(tie_count) + " such pair" + (tie_count == 1 ? "" : "s") + ")";
   std::ostringstream md;
   md << "# Design comparison\n\n" << rows.size() << " designs in the picking pose (lab/picking.h: the stalk hangs "
      << "from the vine along x, gravity along -x, the fruit a Bullet rigid body bonded to its lower end, a "
@@ -284,7 +329,7 @@ int run_compare_command(const CompareOptions& opt) {
     md << "**Quick preview**: stalk particles of " << kQuickParticleRadius * 1e3
        << " mm instead of the calibrated resolution (bond radius and stiffnesses scaled, lab::coarsened_stalk); "
           "use the full run for figures.\n\n";
-  md << "Ranking rule: " << kRankingRule << ".\n\n" << compare_table(rows, order, true) << "\n"
+  md << "Ranking rule: " << kRankingRule << ".\n\n" << interval_text << ".\n\n" << compare_table(rows, order, true, stats) << "\n"
      << "Columns: severed and the cutter travel at severance; peak cutting force (largest reaction on a moving tool) "
         "and cutting energy (integral of the moving tools' power), both up to severance; peak torque about the pivot for rotary tools; "
         "broken bonds and the crush zone (5–95 % spread of the breaks along the stalk); fruit held or dropped after "
@@ -314,7 +359,7 @@ int run_compare_command(const CompareOptions& opt) {
         "invocations are not counted).\n";
   write_file_atomic(out / "report.md", md.str());
 
-  std::printf("\nranking (%s):\n\n%s\n", kRankingRule, table.c_str());
+  std::printf("\nranking (%s):\n%s.\n\n%s\n", kRankingRule, interval_text.c_str(), table.c_str());
   int failed = 0;
   for (const auto& r : rows)
     if (!r.ok) {
