@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -379,7 +380,20 @@ TEST(Bond, RigidRotationThroughNinetyDegreesKeepsZeroForceAndCarriesStoredLoads)
   }
 }
 
-TEST(Bond, TorqueFeedbackOffLeavesMomentsOffTheParticles) {
+// Bond torque feedback (dem/bond_law.h evaluate_bond) changes only what the particles feel. The pair is stretched
+// along the bond (x), twisted (particle 1 spins about x) and bent (opposite spins about y), with both particles
+// held, so both runs follow the same motion. None of these motions slides the contact point (the spins' contact
+// velocities cancel at the mid-point), so the bond carries no shear force and its force, along the bond axis, has no
+// lever: the particles' torques are the bond moments alone. With feedback on, particle 1 (j) feels +M_n n + M_t and
+// particle 0 (i) the opposite, where M_n = -k_t J theta_twist and |M_t| = k_n I theta_bend (PC2004 eq. 9-10, the
+// closed forms of TwistingStiffnessIsKtJ and BendingStiffnessIsKnI, with their 0.5 %; measured: both 1 to six
+// digits; the bond's turn with the mean spin, 5e-5 rad, rotates M_t but keeps its length). With it off the torques
+// are zero (to rounding), and the forces and the bond's memory (F_n, F_t, M_n, M_t) equal the feedback-on run's bit
+// for bit: the moments still grow and count in the breakage stresses.
+TEST(Bond, TorqueFeedbackChangesOnlyTheParticlesTorques) {
+  const double v = 1e-3, w_twist = 10.0, w_bend = 10.0;
+  const int steps = 1000;
+  State on_state, off_state;
   for (bool feedback : {true, false}) {
     BondParams params = bond_params();
     auto model = test::two_particles(kR, 2.0 * kR, {0.5, 0.5, 0.0}, &params);
@@ -388,11 +402,49 @@ TEST(Bond, TorqueFeedbackOffLeavesMomentsOffTheParticles) {
     s.bond_torque_feedback = feedback;
     Simulation sim(model, s);
     sim.state().fixed = {1, 1};
-    sim.state().angular_velocity[1] = {10.0, 0, 0};  // twist: no force couple, only the bond moment
-    sim.run(100);
-    EXPECT_GT(std::abs(sim.state().bond_mn[0]), 0.0);
-    if (feedback) EXPECT_GT(norm(sim.state().torque[1]), 0.0);
-    else EXPECT_EQ(norm(sim.state().torque[1]), 0.0);
+    sim.state().velocity[1] = {v, 0, 0};
+    sim.state().angular_velocity[0] = {0, -0.5 * w_bend, 0};
+    sim.state().angular_velocity[1] = {w_twist, 0.5 * w_bend, 0};
+    sim.run(steps);
+    (feedback ? on_state : off_state) = sim.state();
+  }
+  const State& on = on_state;
+  const double t = on.time;
+  const Vec3 n = {1, 0, 0};
+  // The bond's loads against the closed forms.
+  const double twist = on.bond_mn[0] / (-2.379e11 * kPolar * w_twist * t);
+  const double bend = norm(on.bond_mt[0]) / (7.201e11 * kInertia * w_bend * t);
+  std::printf("twist M_n / (-k_t J theta) = %.6f, bend |M_t| / (k_n I theta) = %.6f\n", twist, bend);
+  const double stretch = on.position[1].x - on.position[0].x - 2.0 * kR;
+  EXPECT_NEAR(-on.bond_fn[0] / (7.201e11 * kArea * stretch), 1.0, 0.005);
+  EXPECT_NEAR(twist, 1.0, 0.005);  // the sign too: the moment opposes the twist
+  EXPECT_NEAR(bend, 1.0, 0.005);
+  EXPECT_LT(on.bond_mt[0].y, 0.0);  // opposes the bend
+  EXPECT_LT(norm(on.bond_ft[0]), 1e-9 * std::abs(on.bond_fn[0]));
+  // Feedback on: the torques are the bond moment, +M on j and -M on i (to rounding: the force has no lever).
+  const Vec3 moment = on.bond_mn[0] * n + on.bond_mt[0];
+  const double scale = norm(moment);
+  EXPECT_LT(norm(on.torque[1] - moment), 1e-12 * scale);
+  EXPECT_LT(norm(on.torque[0] + moment), 1e-12 * scale);
+  EXPECT_NEAR(on.torque[1].x / (-2.379e11 * kPolar * w_twist * t), 1.0, 0.005);
+  // Feedback off: no torque but the force's lever, which is rounding (l_i and l_j differ by an ulp, so the spins
+  // leave a shear force of ~1e-20 N: measured 5.4e-24 N m, 2e-16 of the moment), and everything else the same to
+  // the bit. What the feedback adds is the moment.
+  const State& off = off_state;
+  for (int i = 0; i < 2; ++i) EXPECT_LT(norm(off.torque[i]), 1e-12 * scale) << i;
+  EXPECT_LT(norm(on.torque[1] - off.torque[1] - moment), 1e-12 * scale);
+  EXPECT_LT(norm(on.torque[0] - off.torque[0] + moment), 1e-12 * scale);
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_EQ(off.force[i].x, on.force[i].x) << i;
+    EXPECT_EQ(off.force[i].y, on.force[i].y) << i;
+    EXPECT_EQ(off.force[i].z, on.force[i].z) << i;
+  }
+  EXPECT_NEAR(on.force[1].x / on.bond_fn[0], 1.0, 1e-12);  // tension pulls j back (F_n < 0)
+  EXPECT_EQ(off.bond_fn[0], on.bond_fn[0]);
+  EXPECT_EQ(off.bond_mn[0], on.bond_mn[0]);
+  for (int c = 0; c < 3; ++c) {
+    EXPECT_EQ(off.bond_ft[0][c], on.bond_ft[0][c]) << c;
+    EXPECT_EQ(off.bond_mt[0][c], on.bond_mt[0][c]) << c;
   }
 }
 
