@@ -6,8 +6,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "lab/design_file.h"
 #include "lab/picking.h"
@@ -86,11 +88,35 @@ translation_mm = [10, 0, 0]
 
 Design parse(const std::string& text) { return parse_design_toml(text, "small.toml", "."); }
 
-// The cut-through run with the gripper, shared by the tests that look at it.
-const PickingResult& cut_with_gripper() {
-  static const PickingResult r = run_picking(parse(small_design(3.88, true)).spec);
-  return r;
+// The cut-through run with the gripper, shared by the tests that look at it, and beside it the blade's work taken
+// apart from the engine's sum: after every step, the particles' force on the blade (mesh body 0: the first tool)
+// along its direction of motion (-z) times its travel over the step, summed; the same with the force's magnitude;
+// and the engine's own running work of body 0, which identifies the body.
+struct CutRun {
+  PickingResult result;
+  std::vector<double> time, work_from_reaction, magnitude, engine_work;  // [s], [J], [J], [J] after every step
+};
+const CutRun& cut_run() {
+  static const CutRun run = [] {
+    CutRun c;
+    double travel = 0.0, work = 0.0, mag = 0.0;
+    PickingObserver observer;
+    observer.step = [&](const dem::Simulation& sim, const PickingStepInfo& info, bool) {
+      const double ds = info.travel - travel;
+      travel = info.travel;
+      work += -sim.mesh_force(0).z * -ds;  // on the particles: -F; the blade moves along -z
+      mag += norm(sim.mesh_force(0)) * ds;
+      c.time.push_back(info.time);
+      c.work_from_reaction.push_back(work);
+      c.magnitude.push_back(mag);
+      c.engine_work.push_back(sim.mesh_work(0));
+    };
+    c.result = run_picking(parse(small_design(3.88, true)).spec, observer);
+    return c;
+  }();
+  return run;
 }
+const PickingResult& cut_with_gripper() { return cut_run().result; }
 
 TEST(Picking, AStalkCutThroughIsSeveredAndOneOnlyDentedIsNot) {
   const PickingResult& cut = cut_with_gripper();
@@ -175,6 +201,27 @@ TEST(Picking, EnergyIsTheMovingToolsWorkAndSummaryKeysCarryUnits) {
     }
   EXPECT_TRUE(found);
   EXPECT_GT(r.energy, 0.0);
+  // Independently of the engine's sum (Simulation::mesh_work, the power at every step): the force on the blade
+  // along its motion times its travel, summed over the steps up to severance (cut_run), is the same work to
+  // rounding (measured: 6e-14 relative; bound 1e-9, a sum of ~1e5 terms). A factor, a sign or a lost step fails.
+  const CutRun& run = cut_run();
+  std::size_t at = 0;
+  while (at + 1 < run.time.size() && run.time[at] < r.time_at_severance) ++at;
+  ASSERT_DOUBLE_EQ(run.time[at], r.time_at_severance);
+  EXPECT_DOUBLE_EQ(run.engine_work[at], r.energy);  // body 0 is the blade
+  EXPECT_NEAR(run.work_from_reaction[at] / r.energy, 1.0, 1e-9);
+  // The series' cut force is the reaction's magnitude, so its trapezoid over the travel bounds the work from above:
+  // measured +16.5 %, the reaction's lateral part (the blade's wedge faces and the stalk hanging under the fruit
+  // along x push it sideways). The same magnitude summed at every step gives +16.3 %: the series' single-step
+  // samples (one every 14 um of travel) integrate it to 0.12 % (bound 1 %).
+  double trapezoid = 0.0;
+  for (std::size_t k = 1; k < r.curve.size() && r.curve[k].time <= r.time_at_severance; ++k)
+    trapezoid += 0.5 * (r.curve[k].cut_force + r.curve[k - 1].cut_force) * (r.curve[k].travel - r.curve[k - 1].travel);
+  std::printf("blade work %.6g J; force x travel %+.1e; trapezoid of |F| over travel %+.2f %%, per step %+.2f %%\n",
+              r.energy, run.work_from_reaction[at] / r.energy - 1.0, 100.0 * (trapezoid / r.energy - 1.0),
+              100.0 * (run.magnitude[at] / r.energy - 1.0));
+  EXPECT_GT(trapezoid, r.energy);
+  EXPECT_NEAR(trapezoid / run.magnitude[at], 1.0, 0.01);
   EXPECT_GE(r.tool_work_total, r.energy);
   EXPECT_NEAR(r.curve.back().work, r.tool_work_total, 1e-12 + 1e-9 * r.tool_work_total);
   EXPECT_DOUBLE_EQ(r.tool_work_total, r.tools[0].work);  // the anvil does not move and does no work
