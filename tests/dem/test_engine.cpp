@@ -8,6 +8,8 @@
 #include <cmath>
 #include <random>
 
+#include <Eigen/Eigenvalues>
+
 #include "dem/cell_grid.h"
 #include "dem/neighbor_list.h"
 #include "dem/simulation.h"
@@ -24,30 +26,52 @@ namespace {
 // velocities and spins conserves kinetic + bond energy. Velocity Verlet is symplectic: the energy measured at the
 // steps oscillates by O((omega dt)^2) about a conserved shadow energy and does not drift. The bond normal force is
 // exact in the centre distance, and the shear/moment increments are exact in the contact displacement.
-double lattice_energy_error(double dt_fraction_of_limit, double* drift) {
-  ModelBuilder b;
-  const auto m = b.add_material(test::stalk_material());
-  const double r = 0.2e-3, a = 2.0 * std::sqrt(2.0) * r * 1.02;
-  const Vec3 basis[4] = {{0, 0, 0}, {0.5, 0.5, 0}, {0.5, 0, 0.5}, {0, 0.5, 0.5}};
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j)
-      for (int k = 0; k < 3; ++k)
-        for (const Vec3& q : basis) b.add_particle({(i + q.x) * a, (j + q.y) * a, (k + q.z) * a}, r, m);
-  BondParams bp;
-  bp.contact_radius_scale = 1.05;
-  bp.tensile_strength = bp.shear_strength = 1e15;
-  b.bond_material(m, bp);
-  auto model = b.build();
-  EXPECT_GT(model->n_bonds(), 200);
+struct Lattice {
+  std::shared_ptr<const Model> model;
+  std::vector<Vec3> velocity, angular_velocity;  // [m/s], [rad/s] at t = 0 (the particles sit at rest positions)
+};
+const Lattice& bonded_lattice() {
+  static const Lattice lattice = [] {
+    ModelBuilder b;
+    const auto m = b.add_material(test::stalk_material());
+    const double r = 0.2e-3, a = 2.0 * std::sqrt(2.0) * r * 1.02;
+    const Vec3 basis[4] = {{0, 0, 0}, {0.5, 0.5, 0}, {0.5, 0, 0.5}, {0, 0.5, 0.5}};
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        for (int k = 0; k < 3; ++k)
+          for (const Vec3& q : basis) b.add_particle({(i + q.x) * a, (j + q.y) * a, (k + q.z) * a}, r, m);
+    BondParams bp;
+    bp.contact_radius_scale = 1.05;
+    bp.tensile_strength = bp.shear_strength = 1e15;
+    b.bond_material(m, bp);
+    Lattice l;
+    l.model = b.build();
+    std::mt19937_64 rng(7);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (int i = 0; i < l.model->n_particles(); ++i) {
+      l.velocity.push_back({1e-3 * u(rng), 1e-3 * u(rng), 1e-3 * u(rng)});
+      l.angular_velocity.push_back({5.0 * u(rng), 5.0 * u(rng), 5.0 * u(rng)});
+    }
+    return l;
+  }();
+  return lattice;
+}
+
+struct EnergyError {
+  double worst = 0.0;   // largest |E - E0| / E0 over the samples
+  double lowest = 0.0;  // smallest (E - E0) / E0
+  double mean = 0.0;    // mean (E - E0) / E0
+  double drift = 0.0;   // mean of the last 20 samples less the mean of the first 20
+};
+// The relative error of kinetic + bond energy, sampled every 1000 steps over 1e5 steps of dt.
+EnergyError lattice_energy_error(double dt) {
+  const Lattice& l = bonded_lattice();
+  EXPECT_GT(l.model->n_bonds(), 200);
   SimulationSettings set;
-  set.dt = dt_fraction_of_limit * critical_time_step(*model, {}, set.time_step).limit;
-  Simulation sim(model, set);
-  std::mt19937_64 rng(7);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  for (int i = 0; i < model->n_particles(); ++i) {
-    sim.state().velocity[i] = {1e-3 * u(rng), 1e-3 * u(rng), 1e-3 * u(rng)};
-    sim.state().angular_velocity[i] = {5.0 * u(rng), 5.0 * u(rng), 5.0 * u(rng)};
-  }
+  set.dt = dt;
+  Simulation sim(l.model, set);
+  sim.state().velocity = l.velocity;
+  sim.state().angular_velocity = l.angular_velocity;
   sim.initialize();
   auto total = [&] {
     const Energies e = sim.energies();
@@ -55,31 +79,122 @@ double lattice_energy_error(double dt_fraction_of_limit, double* drift) {
     return e.kinetic + e.bond;
   };
   const double e0 = total();
-  double worst = 0.0, first = 0.0, last = 0.0;
+  EnergyError out;
+  out.lowest = 1.0;
+  double first = 0.0, last = 0.0;
   for (int block = 0; block < 100; ++block) {
     sim.run(1000);
     const double err = (total() - e0) / e0;
-    worst = std::max(worst, std::abs(err));
+    out.worst = std::max(out.worst, std::abs(err));
+    out.lowest = std::min(out.lowest, err);
+    out.mean += err / 100;
     if (block < 20) first += err / 20;
     if (block >= 80) last += err / 20;
   }
   EXPECT_EQ(sim.state().step, 100000);
-  *drift = last - first;
-  return worst;
+  out.drift = last - first;
+  return out;
 }
 
+// The step-point energy error of velocity Verlet, predicted from the lattice's normal modes. For a mode of
+// frequency omega, with x = (omega dt)^2 / 4, the map conserves I = p^2/2 + (1 - x) omega^2 q^2/2 exactly, so the
+// step-point energy E = p^2/2 + omega^2 q^2/2 = I + x omega^2 q^2/2. The lattice starts at its rest positions
+// (q = 0: E0 = I), so the error of each mode is >= 0, at most I x / (1 - x), and on the discrete orbit (a uniform
+// rotation on the ellipse I = const) half that on average. Over the modes, with I_k the kinetic energy the initial
+// velocities put into mode k:  mean (E - E0) / E0 = sum_k I_k x_k / (1 - x_k) / (2 E0),  and the peak is at most
+// twice that. The modes come from the engine's own linear response, taken apart from any run: the stiffness
+// matrix's column for a degree of freedom is minus the forces and torques after one step from rest in which only
+// that particle moves (displacement 1e-12 m or rotation 1e-8 rad, strains ~1e-8: linear), mass-normalised and
+// diagonalised (Eigen). Rigid-body modes (omega = 0) carry no error.
+struct ModalPrediction {
+  double mean = 0.0;        // predicted mean relative error
+  double omega_max = 0.0;   // [rad/s] the highest mode
+  double asymmetry = 0.0;   // max |K - K^T| / max |K| of the measured stiffness
+};
+ModalPrediction verlet_energy_error_from_modes(double dt) {
+  const Lattice& l = bonded_lattice();
+  const Model& model = *l.model;
+  const int n = model.n_particles(), dofs = 6 * n;
+  Eigen::MatrixXd k(dofs, dofs);
+  const double probe_dt = 1e-9, shift = 1e-12, turn = 1e-8;  // [s], [m], [rad]
+  for (int c = 0; c < dofs; ++c) {
+    SimulationSettings set;
+    set.dt = probe_dt;
+    Simulation sim(l.model, set);
+    const int i = c / 6, axis = c % 3;
+    const bool rotation = c % 6 >= 3;
+    const double amount = rotation ? turn : shift;
+    Vec3 rate;
+    (axis == 0 ? rate.x : axis == 1 ? rate.y : rate.z) = amount / probe_dt;
+    (rotation ? sim.state().angular_velocity[i] : sim.state().velocity[i]) = rate;
+    sim.step();
+    for (int p = 0; p < n; ++p)
+      for (int d = 0; d < 3; ++d) {
+        k(6 * p + d, c) = -sim.state().force[p][d] / amount;
+        k(6 * p + 3 + d, c) = -sim.state().torque[p][d] / amount;
+      }
+  }
+  ModalPrediction out;
+  out.asymmetry = (k - k.transpose()).cwiseAbs().maxCoeff() / k.cwiseAbs().maxCoeff();
+  Eigen::VectorXd scale(dofs), p(dofs);  // M^(-1/2); M^(1/2) v
+  for (int i = 0; i < n; ++i)
+    for (int d = 0; d < 3; ++d) {
+      scale(6 * i + d) = std::sqrt(model.inv_mass[i]);
+      scale(6 * i + 3 + d) = std::sqrt(model.inv_inertia[i]);
+      p(6 * i + d) = l.velocity[i][d] / scale(6 * i + d);
+      p(6 * i + 3 + d) = l.angular_velocity[i][d] / scale(6 * i + 3 + d);
+    }
+  const Eigen::MatrixXd dynamical = scale.asDiagonal() * (0.5 * (k + k.transpose())) * scale.asDiagonal();
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> modes(dynamical);
+  const Eigen::VectorXd amplitude = modes.eigenvectors().transpose() * p;
+  const double e0 = 0.5 * p.squaredNorm();
+  for (int m = 0; m < dofs; ++m) {
+    const double omega = std::sqrt(std::max(0.0, modes.eigenvalues()(m)));
+    const double x = 0.25 * omega * omega * dt * dt;
+    out.mean += 0.5 * amplitude(m) * amplitude(m) * x / (1.0 - x) / (2.0 * e0);
+    out.omega_max = std::max(out.omega_max, omega);
+  }
+  return out;
+}
+
+// Measured: at the stable step (bond-limited, 1.544e-7 s) the samples' error lies between 3.30e-2 and 4.51e-2 with
+// mean 3.955e-2 against the modes' 3.946e-2 (+0.23 %); at a tenth of it, 3.578e-4 against 3.563e-4 (+0.42 %). The
+// bound on the means, 5 %, is the sampling's: the 100 samples spread over -17/+14 % of their mean at the step
+// (-25/+20 % at a tenth), so their mean scatters by about a tenth of that. The highest mode, 5.33e6 rad/s, lies below
+// the stable step's Gershgorin bound 1.04e7 rad/s (omega_max dt = 0.82 at the step); the single-mode bound
+// x / (1 - x) at omega_max, 0.20, and the sum over the modes, twice the mean (7.9e-2), both hold the largest error.
+// An integrator other than velocity Verlet (a first-order or mis-ordered kick), a kick with another mass or inertia
+// than the kinetic energy counts, or a bond energy that is not the bond forces' potential fails the means.
 TEST(Engine, UndampedBondedLatticeConservesEnergy) {
-  double drift = 0;
+  const Lattice& l = bonded_lattice();
+  const TimeStepReport limit = critical_time_step(*l.model, {}, TimeStepPolicy{});
+  const double omega_bound = 2.0 * TimeStepPolicy{}.bond_fraction / limit.bond;  // Gershgorin (dem/time_step.cpp)
   // At a tenth of the stable step the step-point energy stays within 0.1 % for 1e5 steps ...
-  const double fine = lattice_energy_error(0.1, &drift);
-  EXPECT_LT(fine, 1e-3);
-  EXPECT_LT(std::abs(drift), 1e-4);
-  // ... and at the default step it oscillates (O((omega dt)^2), about 5 %) while its running mean stays put:
+  const EnergyError fine = lattice_energy_error(0.1 * limit.limit);
+  EXPECT_LT(fine.worst, 1e-3);
+  EXPECT_LT(std::abs(fine.drift), 1e-4);
+  // ... and at the default step it oscillates (O((omega dt)^2), about 4 %) while its running mean stays put:
   // the mean of the last 20 samples is within 0.5 % of the mean of the first 20.
-  const double coarse = lattice_energy_error(1.0, &drift);
-  EXPECT_LT(std::abs(drift), 5e-3);
+  const EnergyError coarse = lattice_energy_error(limit.limit);
+  EXPECT_LT(std::abs(coarse.drift), 5e-3);
+  // Against the normal modes (verlet_energy_error_from_modes).
+  const ModalPrediction at_fine = verlet_energy_error_from_modes(0.1 * limit.limit);
+  const ModalPrediction at_limit = verlet_energy_error_from_modes(limit.limit);
+  const double x_max = 0.25 * std::pow(at_limit.omega_max * limit.limit, 2);
   std::printf("energy over 1e5 steps: largest relative error %.2e at dt = limit/10, %.2e at the limit "
-              "(drift %.1e)\n", fine, coarse, drift);
+              "(drift %.1e); mean %.4e (modes %.4e) and %.4e (modes %.4e), lowest %.2e and %.2e; omega_max %.4g "
+              "rad/s (Gershgorin %.4g), omega_max dt %.3f; stiffness asymmetry %.1e\n",
+              fine.worst, coarse.worst, coarse.drift, fine.mean, at_fine.mean, coarse.mean, at_limit.mean,
+              fine.lowest, coarse.lowest, at_limit.omega_max, omega_bound, at_limit.omega_max * limit.limit,
+              at_limit.asymmetry);
+  EXPECT_LT(at_limit.asymmetry, 1e-6);  // a conservative bond law; measured 2.9e-8, the probe's rounding
+  EXPECT_LT(at_limit.omega_max, omega_bound);
+  EXPECT_NEAR(fine.mean / at_fine.mean, 1.0, 0.05);
+  EXPECT_NEAR(coarse.mean / at_limit.mean, 1.0, 0.05);
+  EXPECT_GT(fine.lowest, 0.0);  // from rest positions the error is never negative
+  EXPECT_GT(coarse.lowest, 0.0);
+  EXPECT_LT(coarse.worst, 2.0 * at_limit.mean);
+  EXPECT_LT(coarse.worst, x_max / (1.0 - x_max));
 }
 
 // A weak stalk (bonds break on the way) in the bending rig with a fast probe: the state after 1500 steps.
