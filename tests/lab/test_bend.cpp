@@ -44,6 +44,22 @@ TEST(BendTest, ShortStalkGivesAConsistentSummary) {
   // The force grows with deflection in the elastic range.
   EXPECT_GT(r.curve.back().force, r.curve[r.curve.size() / 2].force);
   EXPECT_LT(r.kinetic_to_work_max, 1.0);
+  // The probe's work (the engine's sum of its power at every step, Simulation::mesh_work) against the curve taken
+  // independently: the interval means (every step's reaction averaged between two samples) times the travel between
+  // them (measured +0.045 %, +0.056 % over the constant-speed part past 0.1 mm: of the order of one step's work at
+  // the end, F v dt = 0.073 % of W, as the two sums take the force a step apart; bound 0.2 %), and the single-step
+  // samples' trapezoid (measured +0.16 %; bound 1 %). A factor 2 in the work, or a sign, fails.
+  double means = 0.0, trapezoid = 0.0, previous = 0.0;
+  for (std::size_t k = 0; k < r.curve.size(); ++k) {
+    means += r.curve[k].force_mean * (r.curve[k].deflection - previous);
+    if (k > 0) trapezoid += 0.5 * (r.curve[k].force + r.curve[k - 1].force) * (r.curve[k].deflection - previous);
+    previous = r.curve[k].deflection;
+  }
+  std::printf("probe work %.6g J; interval means %.6g J (%+.3f %%), trapezoid %.6g J (%+.2f %%)\n", r.curve.back().work,
+              means, 100.0 * (means / r.curve.back().work - 1.0), trapezoid,
+              100.0 * (trapezoid / r.curve.back().work - 1.0));
+  EXPECT_NEAR(means / r.curve.back().work, 1.0, 2e-3);
+  EXPECT_NEAR(trapezoid / r.curve.back().work, 1.0, 0.01);
   const nlohmann::json j = r.summary(spec);
   for (const char* key : {"F_max_N", "sigma_c_Pa", "particles", "bonds", "steps", "dt_s", "wall_s",
                           "kinetic_to_work_max", "broken_bonds", "probe_speed_m_per_s", "density_scale",
