@@ -10,6 +10,7 @@
 #include "dem/constants.h"
 #include "lab/bend_test.h"
 #include "lab/loading.h"
+#include "lab/tensile_test.h"
 
 namespace stalklab::lab {
 namespace {
@@ -158,16 +159,99 @@ TEST(BendTest, StopAfterFailureKeepsTheFullStrokePeak) {
   EXPECT_TRUE(full.summary(spec)["stop_after_failure_m"].is_null());
 }
 
-// The elastic slope of the small-deflection curve matches a simply supported Euler–Bernoulli beam within the
-// spread the stalk's discreteness and the contact indentation allow (a loose sanity band, not a calibration).
-TEST(BendTest, ElasticSlopeIsThatOfTheBondedBeamOrder) {
-  const BendSpec spec = small_spec();
-  const BendResult r = run_bend(spec);
-  const CurvePoint& a = r.curve[r.curve.size() / 2];
-  const CurvePoint& b = r.curve.back();
-  const double slope = (b.force - a.force) / (b.deflection - a.deflection);
-  EXPECT_GT(slope, 100.0);   // N/m
-  EXPECT_LT(slope, 1e6);
+// The elastic slope of a slender stalk in the rig is that of a simply supported Timoshenko beam under a central
+// load, with the modulus and Poisson's ratio the tensile protocol (lab/tensile_test.h) measures on the same stalk:
+//   w = F L^3 / (48 E I) + F L / (4 kappa G A),  I = pi D^4 / 64,  A = pi D^2 / 4,  G = E / (2 (1 + nu)),
+//   kappa = 6 (1 + nu) / (7 + 6 nu)  (a circular section's shear coefficient).
+// The default stalk (random packing, r 0.2 mm) made slender: D 2 mm over a 16 mm span (L/D = 8; the shear term is
+// 3 % of w; on the 10 mm span of the 3.68 mm stalk above it is 22 % and beam theory barely applies), 969 particles.
+// The probe runs at the protocol's 0.05 m/s (the stroke's kinetic-to-work ratio 0.034, under kQuasiStaticBound's
+// 0.05; at 0.025 m/s the slope moved by 0.02 %) through 0.3 mm, far below failure (no bond breaks; the nominal
+// bending stress 8 F L / (pi D^3) reaches 0.75 MPa against the bonds' 16 MPa); the slopes are fitted over the
+// second half of the stroke, past the ramp and the contacts' seating. The probe's travel includes the contacts'
+// indentation at the probe and the supports, so the beam's own deflection is measured as well: the mean vertical
+// displacement of the particles near the axis (|z| < D/4) within 2 r of mid-span, less that of the same near the two
+// supports. Measured on packings of seeds 1, 2, 3: the beam's slope over the Timoshenko value 1.033, 0.982, 0.966 (E
+// 5.60e7, 5.59e7, 5.70e7 Pa; nu 0.198, 0.192, 0.201); the probe's 0.987, 0.943, 0.919, the indentation taking 4.4, 4.0
+// and 4.9 % of the probe's travel. The tolerance, 15 %, is four times that scatter (+-3.4 % about 0.994): a factor 2 in
+// E, in I or in the measured stiffness fails, and so would the deep stalk above (at 0.05 m/s its probe slope read 0.50
+// of the Timoshenko value, its beam deflection's 1.11).
+TEST(BendTest, ElasticSlopeIsThatOfATimoshenkoBeamWithTheTensileModulus) {
+  BendSpec spec;
+  spec.stalk.length = 18e-3;
+  spec.stalk.diameter = 2e-3;
+  spec.rig.span = 16e-3;
+  spec.stroke = 0.3e-3;
+  spec.ramp = 0.05e-3;
+  spec.curve_points = 100;
+  const double L = spec.rig.span, D = spec.stalk.diameter, r = spec.stalk.particle_radius;
+  // The beam's deflection at every step: (probe travel, mid-span axis deflection below the supports').
+  std::vector<int> mid, support_a, support_b;
+  std::vector<double> step_travel, step_deflection;
+  auto on_step = [&](const dem::Simulation& sim, double, double travel, bool) {
+    const std::vector<dem::Vec3>& x0 = sim.model().initial_position;
+    const std::vector<dem::Vec3>& x = sim.state().position;
+    if (mid.empty()) {
+      double lo = x0[0].x, hi = x0[0].x;
+      for (const dem::Vec3& p : x0) lo = std::min(lo, p.x), hi = std::max(hi, p.x);
+      const double x_mid = 0.5 * (lo + hi);  // the rig's (lab/three_point_rig.h)
+      for (int i = 0; i < static_cast<int>(x0.size()); ++i) {
+        if (std::abs(x0[i].z) > 0.25 * D) continue;
+        if (std::abs(x0[i].x - x_mid) < 2.0 * r) mid.push_back(i);
+        if (std::abs(x0[i].x - (x_mid - 0.5 * L)) < 2.0 * r) support_a.push_back(i);
+        if (std::abs(x0[i].x - (x_mid + 0.5 * L)) < 2.0 * r) support_b.push_back(i);
+      }
+    }
+    auto dz = [&](const std::vector<int>& set) {
+      double sum = 0.0;
+      for (int i : set) sum += x[i].z - x0[i].z;
+      return sum / static_cast<double>(set.size());
+    };
+    step_travel.push_back(travel);
+    step_deflection.push_back(0.5 * (dz(support_a) + dz(support_b)) - dz(mid));
+  };
+  const BendResult bend = run_bend(spec, {}, on_step);
+  ASSERT_GT(mid.size(), 10u);
+  ASSERT_GT(std::min(support_a.size(), support_b.size()), 10u);
+  EXPECT_EQ(bend.broken_bonds, 0);
+  EXPECT_TRUE(bend.quasi_static) << bend.kinetic_to_work_to_peak_max;
+  // Force against the probe's travel and against the beam's deflection at the samples of the second half.
+  std::vector<double> travel, deflection, force;
+  std::size_t k = 0;
+  for (const CurvePoint& p : bend.curve) {
+    while (k < step_travel.size() && step_travel[k] < p.deflection) ++k;
+    ASSERT_LT(k, step_travel.size());
+    ASSERT_EQ(step_travel[k], p.deflection);  // the sample's step
+    if (p.deflection < 0.5 * spec.stroke) continue;
+    travel.push_back(p.deflection);
+    deflection.push_back(step_deflection[k]);
+    force.push_back(p.force_mean);  // the mean since the previous sample: a lag of half an interval, not a slope
+  }
+  ASSERT_GT(force.size(), 40u);
+  const LineFit probe = fit_line(travel, force), beam = fit_line(deflection, force);
+  // E and nu from the tensile protocol on the same stalk (its grips, its 0.01 m/s; strain 1e-3, elastic).
+  TensileSpec tensile;
+  tensile.stalk = spec.stalk;
+  tensile.strain = 1e-3;
+  tensile.curve_points = 60;
+  const TensileResult t = run_tensile(tensile);
+  EXPECT_EQ(t.broken_bonds, 0);
+  const double E = t.youngs_modulus, nu = t.poisson_ratio;
+  const double G = E / (2.0 * (1.0 + nu)), kappa = 6.0 * (1.0 + nu) / (7.0 + 6.0 * nu);
+  const double I = dem::kPi * std::pow(D, 4) / 64.0, A = dem::kPi * D * D / 4.0;
+  const double bending = L * L * L / (48.0 * E * I), shear = L / (4.0 * kappa * G * A);  // [m/N]
+  const double k_beam = 1.0 / (bending + shear);
+  std::printf("tensile E %.4g Pa, nu %.3f; Timoshenko %.4g N/m (shear %.1f %% of w); beam %.4g N/m (%.3f), probe "
+              "%.4g N/m (%.3f), indentation %.1f %% of the travel; kinetic/work %.3f; %d particles, %lld steps\n",
+              E, nu, k_beam, 100.0 * shear / (bending + shear), beam.slope, beam.slope / k_beam, probe.slope,
+              probe.slope / k_beam, 100.0 * (1.0 - probe.slope / beam.slope), bend.kinetic_to_work_to_peak_max,
+              bend.particles, static_cast<long long>(bend.steps));
+  EXPECT_GT(probe.r2, 0.999);
+  EXPECT_GT(beam.r2, 0.999);
+  EXPECT_NEAR(beam.slope / k_beam, 1.0, 0.15);
+  // The indentation only adds compliance, and a small share on this slender stalk (measured 4.0-4.9 %).
+  EXPECT_LT(probe.slope, beam.slope);
+  EXPECT_GT(probe.slope, 0.9 * beam.slope);
 }
 
 // The fine zone keeps the modulus (dem::ModelBuilder::set_bond_scale): a stalk packed 0.7 times finer over the
