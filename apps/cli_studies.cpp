@@ -64,6 +64,9 @@ void add_calibrate_options(CLI::App* cmd, CalibrateOptions& o) {
   cmd->add_option("--elasticity-seeds", o.elasticity_seeds,
                   "elasticity and targets: packings of every tensile evaluation of the stiffness multiplier")
       ->capture_default_str()->check(CLI::Range(1, 20));
+  cmd->add_flag("--fit-poisson", o.fit_poisson,
+                "elasticity and targets: first k_t alone to Poisson's ratio 0.26 (the ratio k_t/k_n sets it), then the "
+                "stiffness pair to the modulus");
   cmd->add_option("--strength-seeds", o.strength_seeds,
                   "targets: packings of every bending evaluation of the strength multiplier")
       ->capture_default_str()->check(CLI::Range(1, 20));

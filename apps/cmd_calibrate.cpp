@@ -32,7 +32,7 @@ std::string num(double v) { return format_number(v); }
 // Arguments of one protocol run for a request (without --out).
 std::vector<std::string> run_args(const lab::RunRequest& q, const dem::StalkSpec& stalk, const RunProtocolSettings& ps) {
   std::vector<std::string> a;
-  const bool tensile = q.test == lab::CalibTest::kTensile;
+  const bool tensile = q.test == lab::CalibTest::kTensile || q.test == lab::CalibTest::kPoisson;  // one run, two reads
   a.push_back(q.test == lab::CalibTest::kBending ? "bend" : tensile ? "tensile" : "shear");
   a.insert(a.end(), {"--threads", "1", "--diameter-mm", num(stalk.diameter * 1e3)});
   // The tensile test pulls the paper's 20 mm segment (its own default length), not the whole stalk.
@@ -237,6 +237,7 @@ struct ResponseUnit {
   const char* unit;
 };
 ResponseUnit response_unit(CalibTest t) {
+  if (t == CalibTest::kPoisson) return {1.0, "(-)"};
   return t == CalibTest::kShear ? ResponseUnit{1.0, "N"} : ResponseUnit{1e-6, "MPa"};
 }
 
@@ -406,7 +407,9 @@ void design_markdown(std::ostream& md, const lab::DesignStageResult& r, const st
 
 void scale_markdown(std::ostream& md, const lab::ScaleStageResult& r) {
   const ResponseUnit u = response_unit(r.spec.test);
-  md << "### " << (r.spec.test == CalibTest::kTensile ? "Elasticity" : "Strength level") << ": ("
+  md << "### "
+     << (r.spec.test == CalibTest::kTensile ? "Elasticity"
+         : r.spec.test == CalibTest::kPoisson ? "Poisson's ratio" : "Strength level") << ": ("
      << fields_text(r.spec.fields) << ") by one multiplier to the " << lab::to_string(r.spec.test) << " target\n\n"
      << "Target " << r.spec.target * u.scale << " " << u.unit << " within " << 100 * r.spec.tolerance
      << " % (the stage aims at half of it); every evaluation on the same " << r.spec.seeds.size()
@@ -472,7 +475,7 @@ void verification_markdown(std::ostream& md, const lab::SettingCalibration& s, c
      << " (not used above): " << bond_line(s.bond) << "\n\n| test | mean | SD | 95 % CI of the mean | target | error | "
      << "tolerance | passed | packings for a CI within the tolerance |\n|---|---|---|---|---|---|---|---|---|\n";
   for (const std::optional<lab::VerificationResult>* vp :
-       {&s.tensile_verification, &s.bending_verification, &s.shear_verification}) {
+       {&s.tensile_verification, &s.poisson_verification, &s.bending_verification, &s.shear_verification}) {
     if (!*vp) continue;
     const lab::VerificationResult& v = **vp;
     const ResponseUnit u = response_unit(v.test);
@@ -514,7 +517,7 @@ std::string setting_markdown(const lab::SettingCalibration& s, const lab::Calibr
   std::ostringstream md;
   md << "## Bond torque feedback " << (s.torque_feedback ? "on" : "off") << "\n\nStart: " << bond_line(s.start)
      << "\n\n";
-  for (const std::optional<lab::ScaleStageResult>* st : {&s.elasticity_stage, &s.strength_stage})
+  for (const std::optional<lab::ScaleStageResult>* st : {&s.poisson_stage, &s.elasticity_stage, &s.strength_stage})
     if (*st) scale_markdown(md, **st);
   if (plan.sequential && plan.shear)
     md << "### Shear\n\nVerified, not fitted: the parameter the blade force calibrates is the fine zone's particle "
@@ -540,6 +543,7 @@ lab::CalibrationPlan plan_of(const CalibrateOptions& opt) {
   const bool sequential = opt.what == "targets", elasticity = sequential || opt.what == "elasticity";
   return {.bending = opt.what != "shear" && opt.what != "elasticity",
           .shear = opt.what != "bending" && opt.what != "elasticity", .elasticity = elasticity,
+          .poisson = elasticity && opt.fit_poisson,
           .sequential = sequential, .direct_only = opt.direct_only,
           .verify_only = opt.verify_only,
           .bending_levels = opt.levels_bending.empty() ? lab::builtin_bending_levels()
@@ -586,6 +590,9 @@ int run_calibrate_command(const CalibrateOptions& opt) {
   if (opt.what != "bending" && opt.what != "shear" && opt.what != "all" && opt.what != "elasticity" &&
       opt.what != "targets")
     throw std::invalid_argument("calibrate: '" + opt.what + "' (valid: bending, shear, all, elasticity, targets)");
+  if (opt.fit_poisson && opt.what != "elasticity" && opt.what != "targets")
+    throw std::invalid_argument("calibrate " + opt.what + " --fit-poisson: Poisson's ratio is fitted by the elasticity "
+                                "stage ('elasticity' or 'targets')");
   if (opt.direct_only && (opt.what == "elasticity" || opt.what == "targets"))
     throw std::invalid_argument("calibrate " + opt.what + " --direct-only: the " + opt.what + " plan runs no direct "
                                 "search (it would move the stiffness the tensile modulus fixes)");
@@ -649,7 +656,8 @@ int run_calibrate_command(const CalibrateOptions& opt) {
       return 0;
     }
     all[fb ? "feedback_on" : "feedback_off"] = r.result.to_json();
-    for (const auto* vp : {&r.result.tensile_verification, &r.result.bending_verification, &r.result.shear_verification}) {
+    for (const auto* vp : {&r.result.tensile_verification, &r.result.poisson_verification,
+                           &r.result.bending_verification, &r.result.shear_verification}) {
       if (!*vp) continue;
       const lab::VerificationResult& v = **vp;
       char b[200];

@@ -20,6 +20,7 @@ const char* to_string(CalibTest t) {
     case CalibTest::kBending: return "bending";
     case CalibTest::kShear: return "shear";
     case CalibTest::kTensile: return "tensile";
+    case CalibTest::kPoisson: return "poisson";
   }
   return "?";
 }
@@ -29,6 +30,7 @@ const char* response_key(CalibTest t) {
     case CalibTest::kBending: return "sigma_c_Pa";
     case CalibTest::kShear: return "F_max_N";
     case CalibTest::kTensile: return "E_Pa";
+    case CalibTest::kPoisson: return "nu";
   }
   return "?";
 }
@@ -341,7 +343,7 @@ void ScaleStageSpec::validate() const {
   if (seeds.empty()) bad("no packing seed", ">= 1 seed");
   if (!(target > 0.0) || !std::isfinite(target)) bad("target " + std::to_string(target), "a positive number");
   if (!(tolerance > 0.0 && tolerance < 1.0)) bad("tolerance " + std::to_string(tolerance), "in (0, 1)");
-  if (!(exponent > 0.0) || !std::isfinite(exponent)) bad("exponent " + std::to_string(exponent), "> 0");
+  if (exponent == 0.0 || !std::isfinite(exponent)) bad("exponent " + std::to_string(exponent), "a non-zero number");
   if (max_evaluations < 1) bad("max_evaluations " + std::to_string(max_evaluations), ">= 1");
   if (!(lower > 0.0 && lower <= 1.0 && upper >= 1.0 && std::isfinite(upper)))
     bad("multiplier bounds [" + std::to_string(lower) + ", " + std::to_string(upper) + "]", "0 < lower <= 1 <= upper");
@@ -385,9 +387,10 @@ ScaleStageResult run_scale_stage(const ScaleStageSpec& spec, const Executor& run
       const ScaleEvaluation& a = r.history[n - 2];
       const ScaleEvaluation& b = r.history[n - 1];
       const double slope = std::log(b.mean / a.mean) / std::log(b.multiplier / a.multiplier);
-      if (std::isfinite(slope)) {
-        r.exponent = slope;
-        p = std::clamp(slope, 0.2 * spec.exponent, 5.0 * spec.exponent);
+      if (std::isfinite(slope)) r.exponent = slope;
+      if (std::isfinite(slope) && slope * spec.exponent > 0.0) {
+        const double m0 = std::abs(spec.exponent);
+        p = std::copysign(std::clamp(std::abs(slope), 0.2 * m0, 5.0 * m0), spec.exponent);
       }
     }
     const double next = std::clamp(r.history.back().multiplier * std::pow(spec.target / r.history.back().mean, 1.0 / p),

@@ -35,10 +35,11 @@
 namespace stalklab::lab {
 
 // The protocols a calibration runs: three-point bending (response sigma_c [Pa]), the blade shear test (F_max [N])
-// and the tensile test (Young's modulus E [Pa], lab/tensile_test.h).
-enum class CalibTest { kBending, kShear, kTensile };
-const char* to_string(CalibTest t);       // "bending", "shear", "tensile"
-const char* response_key(CalibTest t);    // the summary.json key of the response: sigma_c_Pa, F_max_N, E_Pa
+// and the tensile test (lab/tensile_test.h), read for Young's modulus E [Pa] (kTensile) or for Poisson's ratio
+// (kPoisson: the same run, its other response).
+enum class CalibTest { kBending, kShear, kTensile, kPoisson };
+const char* to_string(CalibTest t);       // "bending", "shear", "tensile", "poisson"
+const char* response_key(CalibTest t);    // the summary.json key of the response: sigma_c_Pa, F_max_N, E_Pa, nu
 
 // A bond parameter that a factor sets.
 enum class BondField { kNormalStiffness, kShearStiffness, kRadius, kTensileStrength, kShearStrength };
@@ -164,8 +165,9 @@ DirectStageResult run_direct_stage(const DirectStageSpec& spec, const Executor& 
 // the same packings (common random numbers, so that the packing scatter does not move the search). The search
 // assumes a power law, response ~ m^p: the first step takes p = spec.exponent (1 for both pairs: a bonded network's
 // modulus is linear in the bond stiffness at a fixed k_t/k_n, and an elastic-brittle network's failure load is
-// linear in a common strength factor), every later one the secant slope of log response on log m of the last two
-// evaluations (kept within [0.2, 5] p, so that noise cannot send it far). It stops once the mean is within half the
+// linear in a common strength factor; about -0.4 for Poisson's ratio against k_t alone), every later one the secant
+// slope of log response on log m of the last two evaluations (its magnitude kept within [0.2, 5] |p| and its sign
+// p's, so that noise cannot send it far). It stops once the mean is within half the
 // tolerance (so that the verification on other packings has the other half for the packing scatter) or after
 // max_evaluations. Multipliers stay within [lower, upper].
 struct ScaleStageSpec {
@@ -177,7 +179,7 @@ struct ScaleStageSpec {
   bool torque_feedback = true;
   double target = 0.0;                   // response units (E [Pa], sigma_c [Pa], F_max [N])
   double tolerance = 0.05;               // relative; the stage aims at half of it
-  double exponent = 1.0;                 // d log(response) / d log(m) assumed for the first step (> 0)
+  double exponent = 1.0;                 // d log(response) / d log(m) assumed for the first step (!= 0)
   int max_evaluations = 4;               // >= 1
   double lower = 0.05, upper = 20.0;     // bounds of the multiplier
   // Throws std::invalid_argument naming the field and what would be valid.

@@ -54,6 +54,7 @@ double paper_target(CalibTest test) {
     case CalibTest::kBending: return kPaperBendingStrength;
     case CalibTest::kShear: return kPaperShearForce;
     case CalibTest::kTensile: return kPaperYoungsModulus;
+    case CalibTest::kPoisson: return kPaperPoissonRatio;
   }
   return 0.0;
 }
@@ -63,6 +64,7 @@ double tolerance_of(CalibTest test) {
     case CalibTest::kBending: return kBendingTolerance;
     case CalibTest::kShear: return kShearTolerance;
     case CalibTest::kTensile: return kElasticityTolerance;
+    case CalibTest::kPoisson: return kPoissonTolerance;
   }
   return 0.0;
 }
@@ -116,12 +118,14 @@ nlohmann::json ValidationVerdict::to_json() const {
 
 nlohmann::json SettingCalibration::to_json() const {
   nlohmann::json j;
+  if (poisson_stage) j["poisson_stage"] = poisson_stage->to_json();
   if (elasticity_stage) j["elasticity_stage"] = elasticity_stage->to_json();
   if (strength_stage) j["strength_stage"] = strength_stage->to_json();
   for (const std::optional<DesignStageResult>* d : {&bending_design, &shear_design})
     if (*d) j[(*d)->spec.name + "_design"] = (*d)->to_json();
   if (direct) j["direct"] = direct->to_json();
-  for (const std::optional<VerificationResult>* v : {&tensile_verification, &bending_verification, &shear_verification})
+  for (const std::optional<VerificationResult>* v :
+       {&tensile_verification, &poisson_verification, &bending_verification, &shear_verification})
     if (*v) j[std::string("verification_") + to_string((*v)->test)] = (*v)->to_json();
   if (strength_bound) j["strength_scaling_bound"] = strength_bound->to_json();
   for (const RateCheck& c : rate_checks) {
@@ -142,6 +146,8 @@ SettingCalibration calibrate_setting(const CalibrationPlan& plan, const dem::Bon
     throw std::invalid_argument("calibration plan: no test (bending, shear or the elasticity stage)");
   if (plan.sequential && !plan.elasticity)
     throw std::invalid_argument("calibration plan: the sequential plan starts with the elasticity stage");
+  if (plan.poisson && !plan.elasticity)
+    throw std::invalid_argument("calibration plan: the Poisson stage belongs to the elasticity stage");
   for (auto [name, n] : {std::pair{"elasticity_seeds", plan.elasticity_seeds}, {"strength_seeds", plan.strength_seeds},
                          {"scale_evaluations", plan.scale_evaluations}})
     if (n < 1) throw std::invalid_argument("calibration plan: " + std::string(name) + " " + std::to_string(n) + " (valid: >= 1)");
@@ -158,8 +164,9 @@ SettingCalibration calibrate_setting(const CalibrationPlan& plan, const dem::Bon
   dem::BondParams bond = start;
 
   auto scale_stage = [&](std::string name, CalibTest test, std::vector<BondField> fields, std::uint64_t first_seed,
-                         int seeds) {
+                         int seeds, double exponent = 1.0) {
     ScaleStageSpec spec;
+    spec.exponent = exponent;
     spec.name = std::move(name);
     spec.test = test;
     spec.fields = std::move(fields);
@@ -175,6 +182,10 @@ SettingCalibration calibrate_setting(const CalibrationPlan& plan, const dem::Bon
     bond = r.bond;
     return r;
   };
+  // Poisson's ratio against k_t alone: nu ~ (k_t)^-0.38 between k_t/k_n 0.28 and 0.15 on the default packing.
+  if (plan.poisson && !plan.verify_only)
+    R.poisson_stage = scale_stage("poisson", CalibTest::kPoisson, {BondField::kShearStiffness}, kElasticityFirstSeed,
+                                  plan.elasticity_seeds, -0.4);
   if (plan.elasticity && !plan.verify_only)
     R.elasticity_stage = scale_stage("elasticity", CalibTest::kTensile,
                                      {BondField::kNormalStiffness, BondField::kShearStiffness}, kElasticityFirstSeed,
@@ -232,6 +243,7 @@ SettingCalibration calibrate_setting(const CalibrationPlan& plan, const dem::Bon
   // Verification with packings that no stage above used.
   std::vector<CalibTest> tests;
   if (plan.elasticity) tests.push_back(CalibTest::kTensile);
+  if (plan.poisson) tests.push_back(CalibTest::kPoisson);  // the tensile runs again, read for nu
   if (plan.bending) tests.push_back(CalibTest::kBending);
   if (plan.shear) tests.push_back(CalibTest::kShear);
   const std::vector<std::uint64_t> vseeds = plan.verification_seeds();
@@ -242,7 +254,8 @@ SettingCalibration calibrate_setting(const CalibrationPlan& plan, const dem::Bon
     obs.verification_finished(v);
     R.passed = R.passed && v.passed;
     (t == CalibTest::kBending ? R.bending_verification
-                              : t == CalibTest::kShear ? R.shear_verification : R.tensile_verification) = v;
+     : t == CalibTest::kShear ? R.shear_verification
+     : t == CalibTest::kTensile ? R.tensile_verification : R.poisson_verification) = v;
   }
   // Whether a common strength factor could close both errors: the ratio of the two means decides it.
   if (R.bending_verification && R.shear_verification) {

@@ -4,8 +4,9 @@
 // progress and report; tests run it with synthetic executors.
 //
 // Order of the stages (each optional, as the plan says):
-//   0. elasticity stage: the stiffness pair (k_n, k_t) scaled together until the tensile modulus is E = 3.25e8 Pa
-//      (lab/tensile_test.h; their ratio, which sets Poisson's ratio, stays);
+//   0. elasticity: optionally first k_t alone until Poisson's ratio is 0.26 (the ratio k_t/k_n sets it: 0.19 at
+//      0.28, 0.24 at 0.15, 0.30 at 0.05 on the default packing), then the stiffness pair (k_n, k_t) scaled together
+//      until the tensile modulus is E = 3.25e8 Pa (lab/tensile_test.h; their ratio, so Poisson's ratio, stays);
 //   1. bending response-surface stage: Box–Behnken over (k_n, k_t, R_B), strengths held at the shear levels' centre;
 //   2. shear response-surface stage: 3x3 over (sigma_max, tau_max), stiffness from stage 1;
 //   3. direct search on the simulator, both targets at once (needs both tests);
@@ -40,7 +41,7 @@ inline constexpr std::uint64_t kBendingDesignFirstSeed = 1000;
 inline constexpr std::uint64_t kShearDesignFirstSeed = 2000;
 inline constexpr std::uint64_t kDirectFirstSeed = 3000;
 inline constexpr std::uint64_t kVerificationFirstSeed = 1;
-inline constexpr std::uint64_t kElasticityFirstSeed = 4000;
+inline constexpr std::uint64_t kElasticityFirstSeed = 4000;  // the Poisson stage's too (the same tensile runs)
 // The sequential plan's strength stage uses the bending design's range (a plan has one or the other).
 inline constexpr std::uint64_t kStrengthFirstSeed = kBendingDesignFirstSeed;
 // The rate check reruns the verification's first packing, whose full-speed run the verification made already.
@@ -78,6 +79,7 @@ struct CalibrationPlan {
   bool bending = true;                   // calibrate and verify the bending strength (target 6.75 MPa)
   bool shear = true;                     // calibrate and verify the maximum shear force (target 8.62 N)
   bool elasticity = false;               // stage 0 and the tensile verification (target E = 3.25e8 Pa within 5 %)
+  bool poisson = false;                  // with elasticity: k_t/k_n to Poisson's ratio 0.26 (5 %) first, and verified
   bool sequential = false;               // bending by a strength multiplier after stage 0; shear verified only
   bool direct_only = false;              // no response-surface stages: the direct search starts from the start set
   bool verify_only = false;              // no designs and no search: verify the start set as it is
@@ -103,6 +105,7 @@ struct CalibrationPlan {
 
 // The paper's target of a test (sigma_c [Pa], F_max [N] or E [Pa]) and the calibration's relative tolerance on it.
 inline constexpr double kElasticityTolerance = 0.05;
+inline constexpr double kPoissonTolerance = 0.05;       // relative: 0.247 to 0.273
 double paper_target(CalibTest test);
 double tolerance_of(CalibTest test);     // kBendingTolerance or kShearTolerance
 
@@ -150,16 +153,17 @@ struct RateCheck {
 struct SettingCalibration {
   bool torque_feedback = true;
   dem::BondParams start;                 // the bond set the workflow started from
-  std::optional<ScaleStageResult> elasticity_stage, strength_stage;
+  std::optional<ScaleStageResult> poisson_stage, elasticity_stage, strength_stage;
   std::optional<DesignStageResult> bending_design, shear_design;
   std::optional<DirectStageResult> direct;
-  std::optional<VerificationResult> bending_verification, shear_verification, tensile_verification;
+  std::optional<VerificationResult> bending_verification, shear_verification, tensile_verification,
+      poisson_verification;
   std::optional<StrengthScalingBound> strength_bound;  // both tests verified and both means positive
   std::vector<RateCheck> rate_checks;    // bending first; empty when the plan has no rate check
   dem::BondParams bond;                  // the result: the last stage's bond set, the one verified
   bool passed = false;                   // every verified test within its tolerance
 
-  // The setting's object in calibration.json: "elasticity_stage", "strength_stage", "<stage>_design", "direct", "verification_<test>",
+  // The setting's object in calibration.json: "poisson_stage", "elasticity_stage", "strength_stage", "<stage>_design", "direct", "verification_<test>",
   // "strength_scaling_bound", "rate_check_<test>" (successful checks only) where present, "bond", "passed".
   nlohmann::json to_json() const;
 };

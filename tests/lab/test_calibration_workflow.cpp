@@ -52,6 +52,10 @@ struct SyntheticStalk {
     return kPaperYoungsModulus * tensile_at_centre * std::pow(b.normal_stiffness / 2.5e11, 0.7) *
            std::pow(b.shear_stiffness / 0.8e11, 0.1);
   }
+  // Poisson's ratio: 0.2 at the centre's k_t/k_n = 0.32, as (k_t/k_n)^-0.38 (the default packing's slope).
+  double poisson(const dem::BondParams& b) const {
+    return 0.2 * std::pow(b.shear_stiffness / b.normal_stiffness / 0.32, -0.38);
+  }
   double shear(const dem::BondParams& b) const {
     return kPaperShearForce * shear_at_centre * std::pow(b.tensile_strength / 1.2e7, 0.7) *
            std::pow(b.shear_strength / 4.0e6, 0.25) * std::pow(b.shear_stiffness / 0.8e11, 0.1);
@@ -67,7 +71,8 @@ struct SyntheticStalk {
         } else {
           r.ok = true;
           const double v = q.test == CalibTest::kBending ? bending(q.bond)
-                           : q.test == CalibTest::kShear ? shear(q.bond) : tensile(q.bond);
+                           : q.test == CalibTest::kShear ? shear(q.bond)
+                           : q.test == CalibTest::kPoisson ? poisson(q.bond) : tensile(q.bond);
           r.value = v * packing(q.seed) *
                     (half_speed ? half_speed_factor : 1.0);
         }
@@ -459,6 +464,44 @@ TEST(CalibrationWorkflow, TheElasticityPlanRunsOnlyTheTensileTest) {
   ASSERT_TRUE(r.tensile_verification);
   EXPECT_NEAR(r.tensile_verification->relative_error, 0.0, 0.02);
   EXPECT_TRUE(r.passed);
+}
+
+// --fit-poisson: k_t alone to Poisson's ratio 0.26 (a negative exponent: softer shear springs, larger nu), then the
+// stiffness pair to the modulus, which keeps the ratio and so nu; both verified.
+TEST(CalibrationWorkflow, ThePoissonStageSetsTheStiffnessRatioBeforeTheModulus) {
+  SyntheticStalk stalk;
+  stalk.scatter = 0.0;
+  Recorder rec(stalk.log);
+  CalibrationPlan plan;
+  plan.elasticity = plan.poisson = true;
+  plan.bending = plan.shear = false;
+  plan.check_rate = false;
+  const dem::BondParams start = centre_bond();
+  const SettingCalibration r = calibrate_setting(plan, start, true, stalk.executor(false), Executor{}, &rec);
+  EXPECT_EQ(rec.names(), (std::vector<std::string>{"poisson stage started", "poisson stage finished",
+                                                   "elasticity stage started", "elasticity stage finished",
+                                                   "tensile verification started", "tensile verification finished",
+                                                   "poisson verification started", "poisson verification finished"}));
+  ASSERT_TRUE(r.poisson_stage && r.elasticity_stage && r.poisson_verification && r.tensile_verification);
+  const ScaleStageResult& p = *r.poisson_stage;
+  EXPECT_EQ(p.spec.fields, (std::vector<BondField>{BondField::kShearStiffness}));
+  EXPECT_EQ(p.spec.target, kPaperPoissonRatio);
+  EXPECT_EQ(p.spec.seeds, (std::vector<std::uint64_t>{4000, 4001}));
+  // First step with p = -0.4: x 1.3^-2.5 = 0.519 gives nu 0.2567 (-1.3 %), within half the 5 % tolerance.
+  ASSERT_EQ(p.history.size(), 2u);
+  EXPECT_NEAR(p.history[1].multiplier, std::pow(1.3, -2.5), 1e-12);
+  EXPECT_TRUE(p.converged);
+  EXPECT_EQ(p.bond.normal_stiffness, start.normal_stiffness);
+  const double ratio = p.bond.shear_stiffness / p.bond.normal_stiffness;
+  EXPECT_NEAR(r.bond.shear_stiffness / r.bond.normal_stiffness, ratio, 1e-15);  // the modulus stage kept it
+  EXPECT_TRUE(r.poisson_verification->passed);
+  EXPECT_TRUE(r.tensile_verification->passed);
+  EXPECT_NEAR(r.poisson_verification->mean, stalk.poisson(r.bond), 1e-15);
+  EXPECT_TRUE(r.to_json().contains("poisson_stage"));
+  EXPECT_TRUE(r.to_json().contains("verification_poisson"));
+  plan.elasticity = false;  // the Poisson stage belongs to the elasticity stage
+  plan.bending = true;
+  EXPECT_THROW(calibrate_setting(plan, start, true, stalk.executor(false), Executor{}), std::invalid_argument);
 }
 
 // The power-law search of a scale stage: bounds, failures and bad specs.
