@@ -89,7 +89,7 @@ struct CalibrationPlan {
   int shear_centre = 2;                  // centre runs of the shear design (>= 1)
   int direct_seeds = 1;                  // packings averaged per direct-search evaluation (>= 1)
   int max_evaluations = 8;               // direct-search budget (simulator evaluations); 0: no direct search
-  int elasticity_seeds = 2;              // packings of every elasticity-stage evaluation (>= 1)
+  int elasticity_seeds = 4;              // packings of every elasticity-stage evaluation (>= 1; E scatters ~3 %)
   int strength_seeds = 2;                // packings of every strength-stage evaluation (>= 1)
   int scale_evaluations = 4;             // evaluations of each scale stage at most (>= 1)
   int verify_seeds = 3;                  // packings of the verification (>= 1): seeds 1..verify_seeds

@@ -402,7 +402,7 @@ TEST(CalibrationWorkflow, TheTargetsPlanGivesEachParameterItsOwnMeasurement) {
   EXPECT_EQ(e.spec.test, CalibTest::kTensile);
   EXPECT_EQ(e.spec.target, kPaperYoungsModulus);
   EXPECT_EQ(e.spec.tolerance, kElasticityTolerance);
-  EXPECT_EQ(e.spec.seeds, (std::vector<std::uint64_t>{4000, 4001}));
+  EXPECT_EQ(e.spec.seeds, (std::vector<std::uint64_t>{4000, 4001, 4002, 4003}));
   ASSERT_EQ(e.history.size(), 3u);
   EXPECT_NEAR(e.history[1].multiplier, 5.0, 1e-12);                    // 1 / 0.2 with p = 1
   EXPECT_NEAR(e.exponent, 0.8, 1e-12);                                 // the secant slope of the power law
@@ -486,7 +486,7 @@ TEST(CalibrationWorkflow, ThePoissonStageSetsTheStiffnessRatioBeforeTheModulus) 
   const ScaleStageResult& p = *r.poisson_stage;
   EXPECT_EQ(p.spec.fields, (std::vector<BondField>{BondField::kShearStiffness}));
   EXPECT_EQ(p.spec.target, kPaperPoissonRatio);
-  EXPECT_EQ(p.spec.seeds, (std::vector<std::uint64_t>{4000, 4001}));
+  EXPECT_EQ(p.spec.seeds, (std::vector<std::uint64_t>{4000, 4001, 4002, 4003}));
   // First step with p = -0.4: x 1.3^-2.5 = 0.519 gives nu 0.2567 (-1.3 %), within half the 5 % tolerance.
   ASSERT_EQ(p.history.size(), 2u);
   EXPECT_NEAR(p.history[1].multiplier, std::pow(1.3, -2.5), 1e-12);
