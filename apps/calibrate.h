@@ -48,7 +48,7 @@ struct CalibrateOptions {
   bool verify_only = false;              // no designs, no search: verify the start file's bond set as it is
   std::string stalk_file;                // the start file, also passed to every run; empty: the default stalk
   bool fit_poisson = false;              // elasticity and targets: k_t/k_n to Poisson's ratio 0.26 first
-  int elasticity_seeds = 4;              // packings of every elasticity-stage evaluation
+  int elasticity_seeds = 8;              // packings of every elasticity-stage evaluation and the tensile verification
   int strength_seeds = 2;                // packings of every strength-stage evaluation (targets)
   int scale_evaluations = 4;             // evaluations of each scale stage at most
   int verify_seeds = 3;                  // packings of the verification

@@ -145,6 +145,19 @@ void add_stalk_options(CLI::App* cmd, StalkCli& c) {
   f.value<double>(cmd, "--tau-max", STALKLAB_FIELD(bond.shear_strength), s, "bond critical shear stress [Pa]");
   f.number(cmd, "--bond-radius-mm", kMillimetres, STALKLAB_FIELD(bond.radius), s, "bonded disc radius R_B [mm]")
       ->check(CLI::PositiveNumber);
+  f.choice(cmd, "--bond-normal-criterion", {"signed", "axial-magnitude"}, STALKLAB_FIELD(bond.normal_criterion),
+           [](const std::string& t) {
+             return t == "axial-magnitude" ? dem::NormalCriterion::kAxialMagnitude : dem::NormalCriterion::kSigned;
+           },
+           [](dem::NormalCriterion c) {
+             return std::string(c == dem::NormalCriterion::kAxialMagnitude ? "axial-magnitude" : "signed");
+           },
+           s, "bond tension+bending stress: signed (PC2004: -F_n/A + |M_t| R_B/I) | axial-magnitude (EDEM's API "
+              "example: -|F_n|/A + ..., axial load of either sign strengthens; an EDEM-compatibility hypothesis)");
+  f.value<double>(cmd, "--bond-separation-loss", STALKLAB_FIELD(bond.separation_loss_scale), s,
+                  "lose a bond once its centre distance exceeds this x (R_i + R_j), as EDEM's bond ends with its "
+                  "contact (0: never; else 1 to 2)")
+      ->check(CLI::Range(0.0, 2.0));
   f.number(cmd, "--rind-thickness-mm", kMillimetres, STALKLAB_FIELD(rind_thickness), s,
            "rind: particles reaching this close to the surface [mm]")->check(CLI::NonNegativeNumber);
   f.value<double>(cmd, "--rind-stiffness-factor", STALKLAB_FIELD(rind_stiffness_factor), s,

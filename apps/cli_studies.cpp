@@ -62,7 +62,8 @@ void add_calibrate_options(CLI::App* cmd, CalibrateOptions& o) {
   cmd->add_option("--verify-seeds", o.verify_seeds, "packings of the verification runs")->capture_default_str()
       ->check(CLI::Range(2, 50));
   cmd->add_option("--elasticity-seeds", o.elasticity_seeds,
-                  "elasticity and targets: packings of every tensile evaluation of the stiffness multiplier")
+                  "elasticity and targets: packings of every tensile evaluation of the stiffness multiplier, and at least "
+                  "as many in the tensile verification")
       ->capture_default_str()->check(CLI::Range(1, 20));
   cmd->add_flag("--fit-poisson", o.fit_poisson,
                 "elasticity and targets: first k_t alone to Poisson's ratio 0.26 (the ratio k_t/k_n sets it), then the "

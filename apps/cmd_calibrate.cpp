@@ -472,6 +472,9 @@ void direct_markdown(std::ostream& md, const lab::DirectStageResult& r, bool aft
 void verification_markdown(std::ostream& md, const lab::SettingCalibration& s, const lab::CalibrationPlan& plan) {
   const std::vector<std::uint64_t> seeds = plan.verification_seeds();
   md << "### Verification\n\nThe simulator at the result, packing seeds " << seeds.front() << ".." << seeds.back()
+     << (plan.elasticity ? " (the tensile test: " + std::to_string(seeds.front()) + ".." +
+                               std::to_string(plan.tensile_verification_seeds().back()) + ")"
+                         : std::string())
      << " (not used above): " << bond_line(s.bond) << "\n\n| test | mean | SD | 95 % CI of the mean | target | error | "
      << "tolerance | passed | packings for a CI within the tolerance |\n|---|---|---|---|---|---|---|---|---|\n";
   for (const std::optional<lab::VerificationResult>* vp :

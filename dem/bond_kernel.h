@@ -55,6 +55,12 @@ int bond_blocks(const Model& m, State& s, const BondSlots& out, double dt, bool 
   const double* strength_factor = m.bond_strength_factor.empty() ? nullptr : m.bond_strength_factor.data();
   const D half = splat(0.5), zero = splat(0.0), one = splat(1.0), vdt = splat(dt);
   const Mask feedback(torque_feedback);
+  // Whether any bond type uses EDEM's axial-magnitude criterion or separation loss (else those steps are skipped).
+  bool axial_magnitude = false, separation = false;
+  for (const BondConstants& t : m.bond_types) {
+    axial_magnitude = axial_magnitude || t.axial_magnitude > 0.0;
+    separation = separation || t.separation_scale > 0.0;
+  }
 
   int new_breaks = 0;
 #pragma omp parallel for schedule(static) reduction(+ : new_breaks) if (m.n_bonds() >= kParallelMin)
@@ -128,10 +134,17 @@ int bond_blocks(const Model& m, State& s, const BondSlots& out, double dt, bool 
 
     // sigma = -F_n/A + |M_t| R_B/I >= sigma_max  or  tau = |F_t|/A + f |M_n| R_B/J >= tau_max   (PC2004 eq. 12),
     // squared as in evaluate_bond so that no square root is needed.
-    const D sigma_room = sigma_max + fn * inv_area;
+    // EDEM's axial-magnitude criterion and separation loss (bond_law.h) only in models that use them.
+    D fn_criterion = fn;
+    if (axial_magnitude) fn_criterion = select(zero < constant(&BondConstants::axial_magnitude), fn, stdx::abs(fn));
+    const D sigma_room = sigma_max + fn_criterion * inv_area;
     const D tau_room = tau_max - stdx::abs(mn) * twist_scale;
-    const Mask breaks = (sigma_room <= zero) || (sigma_room * sigma_room <= dot(mt, mt) * bend_scale * bend_scale) ||
-                        (tau_room <= zero) || (tau_room * tau_room <= dot(ft, ft) * inv_area * inv_area);
+    Mask breaks = (sigma_room <= zero) || (sigma_room * sigma_room <= dot(mt, mt) * bend_scale * bend_scale) ||
+                  (tau_room <= zero) || (tau_room * tau_room <= dot(ft, ft) * inv_area * inv_area);
+    if (separation) {
+      const D scale = constant(&BondConstants::separation_scale);
+      breaks = breaks || ((zero < scale) && (scale * (ri + rj) < dist));
+    }
     const Mask transmits = intact && !breaks;  // a broken bond transmits nothing from the step it breaks on
     D3 force = zero_unless(transmits, (fn - damp_normal * vn) * n + ft - damp_shear * vt);
     const D3 moment = zero_unless(transmits && feedback, (mn - damp_twist * wn) * n + mt - damp_bend * wt);

@@ -14,8 +14,16 @@ namespace stalklab::dem {
 // 2 |M_n| R_B / J; offered as an option, not the default.
 enum class ShearCriterion : std::uint8_t { kEdem, kPaperPrinted };
 
-// Dominant mode of a break: which term of the exceeded criterion was larger.
-enum class BreakMode : std::uint8_t { kNone = 0, kTension, kShear, kBending, kTorsion };
+// Tension + bending failure stress. PC2004 eq. 12: sigma = -F_n/A + |M_t| R_B / I with the signed axial force
+// (F_n < 0 in tension), so tension adds to bending and compression relieves it (the default). EDEM's API example
+// of its bonded-particle model writes the axial term with the force's magnitude, sigma = -|F_n|/A + |M_t| R_B / I:
+// axial load of either sign then raises the bending moment a bond can carry, and tension alone never breaks it.
+// Offered as an EDEM-compatibility hypothesis (docs/physics.md), not the default.
+enum class NormalCriterion : std::uint8_t { kSigned, kAxialMagnitude };
+
+// Dominant mode of a break: which term of the exceeded criterion was larger; kSeparation: the bond was lost because
+// its particles moved apart past the separation distance (BondParams::separation_loss_scale), not by stress.
+enum class BreakMode : std::uint8_t { kNone = 0, kTension, kShear, kBending, kTorsion, kSeparation };
 const char* to_string(BreakMode mode);
 
 // Constants of one bond type (shared by all bonds of a population and radius).
@@ -30,6 +38,8 @@ struct BondConstants {
   double sigma_max = 0;     // [Pa]
   double tau_max = 0;       // [Pa]
   double shear_moment_factor = 1.0;  // 1 (EDEM) or 2 (paper as printed)
+  double axial_magnitude = 0.0;      // 1: NormalCriterion::kAxialMagnitude (the axial term uses |F_n|); 0: signed
+  double separation_scale = 0.0;     // > 0: the bond is lost once its centre distance exceeds this x (R_i + R_j)
   // Derived once, so that the bond loop needs no division by constants.
   double inv_area = 0;      // 1/A [1/m^2]
   double bend_scale = 0;    // R_B / I [1/m^3]
@@ -78,7 +88,8 @@ struct BondEvaluation {
 //   dF_n = -v_n k_n A dt  (integrated exactly: F_n = -k_n A (d - d0), the same law with no drift)
 //   dF_t = -v_t k_t A dt,  dM_n = -w_n k_t J dt,  dM_t = -w_t k_n (J/2) dt            (PC2004 eq. 8-10)
 // evaluate   sigma = -F_n/A + |M_t| R_B / I,   tau = |F_t|/A + f |M_n| R_B / J         (PC2004 eq. 12)
-// and report a break when sigma >= sigma_max or tau >= tau_max. With torque_feedback false the bond moments are
+// (with c.axial_magnitude: -|F_n|/A, EDEM's API example) and report a break when sigma >= sigma_max or
+// tau >= tau_max, or (c.separation_scale > 0) when the centres lie farther apart than separation_scale (R_i + R_j). With torque_feedback false the bond moments are
 // not applied to the particles (reported behaviour of EDEM's internal bond; the moments still grow and count in
 // the breakage stresses).
 inline BondEvaluation evaluate_bond(const BondConstants& c, double rest_length, const BondDamping& damp, BondMemory& m,
@@ -120,10 +131,12 @@ inline BondEvaluation evaluate_bond(const BondConstants& c, double rest_length, 
   // Breakage test without square roots: sigma >= sigma_max  <=>  |M_t| R/I >= sigma_max + F_n/A (and likewise
   // for tau). Branch-free, so that the bond loop vectorises; the mode is classified afterwards (classify_break).
   const double bend_scale = c.bend_scale, twist_scale = c.twist_scale, inv_area = c.inv_area;
-  const double sigma_room = c.sigma_max + m.fn * inv_area;
+  const double fn_criterion = c.axial_magnitude > 0.0 ? std::abs(m.fn) : m.fn;
+  const double sigma_room = c.sigma_max + fn_criterion * inv_area;
   const double tau_room = c.tau_max - std::abs(m.mn) * twist_scale;
   const bool breaks = (sigma_room <= 0.0) | (norm2(m.mt) * bend_scale * bend_scale >= sigma_room * sigma_room) |
-                      (tau_room <= 0.0) | (norm2(m.ft) * inv_area * inv_area >= tau_room * tau_room);
+                      (tau_room <= 0.0) | (norm2(m.ft) * inv_area * inv_area >= tau_room * tau_room) |
+                      ((c.separation_scale > 0.0) & (dist > c.separation_scale * (k.ri + k.rj)));
   out.contact_point = k.xi + li * n;
   out.normal = n;
   out.distance = dist;
@@ -146,13 +159,14 @@ inline BondEvaluation evaluate_bond(const BondConstants& c, double rest_length, 
 
 // Stresses of a bond's memory [Pa] and, for a bond that failed, which term of the exceeded criterion dominated.
 struct BondStress {
-  double sigma = 0;         // -F_n/A + |M_t| R_B / I
+  double sigma = 0;         // -F_n/A + |M_t| R_B / I (-|F_n|/A with c.axial_magnitude)
   double tau = 0;           // |F_t|/A + f |M_n| R_B / J
   BreakMode mode = BreakMode::kNone;  // the dominant term of the criterion nearer to (or past) failure
   bool failed = false;      // sigma >= sigma_max or tau >= tau_max
 };
 inline BondStress bond_stress(const BondConstants& c, const BondMemory& m) {
-  const double s_axial = -m.fn * c.inv_area, s_bend = norm(m.mt) * c.bend_scale;
+  const double s_axial = -(c.axial_magnitude > 0.0 ? std::abs(m.fn) : m.fn) * c.inv_area;
+  const double s_bend = norm(m.mt) * c.bend_scale;
   const double t_shear = norm(m.ft) * c.inv_area, t_twist = std::abs(m.mn) * c.twist_scale;
   BondStress st{s_axial + s_bend, t_shear + t_twist, BreakMode::kNone, false};
   st.failed = st.sigma >= c.sigma_max || st.tau >= c.tau_max;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 #include <stdexcept>
 #include <utility>
@@ -24,6 +25,7 @@ const char* to_string(BreakMode mode) {
     case BreakMode::kShear: return "shear";
     case BreakMode::kBending: return "bending";
     case BreakMode::kTorsion: return "torsion";
+    case BreakMode::kSeparation: return "separation";
     case BreakMode::kNone: break;
   }
   return "none";
@@ -38,6 +40,17 @@ void BondParams::validate() const {
   if (radius_scale == 0.0 && !(radius > 0.0)) fail("radius", radius, "> 0 m (or set radius_scale > 0)");
   if (!(contact_radius_scale >= 1.0 && contact_radius_scale < 2.0))
     fail("contact_radius_scale", contact_radius_scale, "1 <= scale < 2");
+  if (!(separation_loss_scale == 0.0 || (separation_loss_scale >= 1.0 && separation_loss_scale < 2.0)))
+    fail("separation_loss_scale", separation_loss_scale, "0 (off) or 1 <= scale < 2");
+  // Bonds form up to contact_radius_scale (R_i + R_j) (random stalk packings: 1.05); a smaller separation distance
+  // would drop those bonds on the first step.
+  if (separation_loss_scale != 0.0 && separation_loss_scale < contact_radius_scale) {
+    char formation[32];
+    std::snprintf(formation, sizeof formation, "%.6g", contact_radius_scale);
+    const std::string valid = "0 (off) or at least the formation's contact_radius_scale " + std::string(formation) +
+                              ", else bonds formed in the gap are lost at once";
+    fail("separation_loss_scale", separation_loss_scale, valid.c_str());
+  }
 }
 
 BondConstants make_bond_constants(double kn, double kt, double radius, double sigma_max, double tau_max,
@@ -240,16 +253,19 @@ std::shared_ptr<const Model> ModelBuilder::build() const {
       const double stiffness_factor = 2.0 / (si + sj);  // 1 / s exactly when si == sj
       const double rb = params.radius_scale > 0.0 ? params.radius_scale * std::min(radius_[i], radius_[j])
                                                   : params.radius * std::min(si, sj);
-      const BondConstants c = make_bond_constants(
+      BondConstants c = make_bond_constants(
           params.normal_stiffness * stiffness_factor, params.shear_stiffness * stiffness_factor, rb,
           params.tensile_strength,
           params.shear_strength,
           params.shear_criterion == ShearCriterion::kPaperPrinted ? 2.0 : 1.0);
+      c.axial_magnitude = params.normal_criterion == NormalCriterion::kAxialMagnitude ? 1.0 : 0.0;
+      c.separation_scale = params.separation_loss_scale;
       int type = kNone;
       for (int t = static_cast<int>(m.bond_types.size()) - 1; t >= 0 && t >= static_cast<int>(m.bond_types.size()) - 8; --t) {
         const BondConstants& o = m.bond_types[t];
         if (o.radius == c.radius && o.kn_area == c.kn_area && o.kt_area == c.kt_area && o.sigma_max == c.sigma_max &&
-            o.tau_max == c.tau_max && o.shear_moment_factor == c.shear_moment_factor) { type = t; break; }
+            o.tau_max == c.tau_max && o.shear_moment_factor == c.shear_moment_factor &&
+            o.axial_magnitude == c.axial_magnitude && o.separation_scale == c.separation_scale) { type = t; break; }
       }
       if (type == kNone) {
         m.bond_types.push_back(c);

@@ -30,6 +30,11 @@ struct BondParams {
   // <= contact_radius_scale * (Ri + Rj), at the formation time (EDEM "contact radius").
   double contact_radius_scale = 1.0 + 1e-6;
   ShearCriterion shear_criterion = ShearCriterion::kEdem;
+  NormalCriterion normal_criterion = NormalCriterion::kSigned;  // kAxialMagnitude: EDEM's API example (bond_law.h)
+  // EDEM keeps a bond while its contact exists, and the contact lives within the contact radius: with a scale
+  // s >= 1 the bond is lost once its centre distance exceeds s (R_i + R_j) (break mode "separation"). 0: never
+  // (PC2004: only stress breaks a bond).
+  double separation_loss_scale = 0.0;
   void validate() const;
 };
 

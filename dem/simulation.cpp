@@ -579,7 +579,8 @@ void Simulation::log_breaks() {
     e.i = m.bond_i[b];
     e.j = m.bond_j[b];
     e.position = bond_point_[b];
-    e.mode = st.mode;
+    // A bond that broke with its stresses inside the criterion was lost to separation (BondParams).
+    e.mode = !st.failed && m.bond_constants(b).separation_scale > 0.0 ? BreakMode::kSeparation : st.mode;
     e.sigma = st.sigma;
     e.tau = st.tau;
     breaks_.push_back(e);

@@ -1,5 +1,6 @@
 #include "lab/calibration_workflow.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -41,6 +42,13 @@ DesignLevels levels_from_file(const std::string& file) {
     f.name = to_string(l.fields.back());
   }
   return l;
+}
+
+std::vector<std::uint64_t> CalibrationPlan::tensile_verification_seeds() const {
+  std::vector<std::uint64_t> seeds;
+  for (int s = 0; s < std::max(verify_seeds, elasticity_seeds); ++s)
+    seeds.push_back(kVerificationFirstSeed + static_cast<std::uint64_t>(s));
+  return seeds;
 }
 
 std::vector<std::uint64_t> CalibrationPlan::verification_seeds() const {
@@ -248,9 +256,12 @@ SettingCalibration calibrate_setting(const CalibrationPlan& plan, const dem::Bon
   if (plan.shear) tests.push_back(CalibTest::kShear);
   const std::vector<std::uint64_t> vseeds = plan.verification_seeds();
   R.passed = true;
+  const std::vector<std::uint64_t> tseeds = plan.tensile_verification_seeds();
   for (CalibTest t : tests) {
-    obs.verification_started(t, vseeds);
-    const VerificationResult v = verify(t, bond, torque_feedback, vseeds, paper_target(t), tolerance_of(t), run);
+    const bool tensile = t == CalibTest::kTensile || t == CalibTest::kPoisson;
+    obs.verification_started(t, tensile ? tseeds : vseeds);
+    const VerificationResult v =
+        verify(t, bond, torque_feedback, tensile ? tseeds : vseeds, paper_target(t), tolerance_of(t), run);
     obs.verification_finished(v);
     R.passed = R.passed && v.passed;
     (t == CalibTest::kBending ? R.bending_verification

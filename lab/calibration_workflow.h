@@ -89,7 +89,10 @@ struct CalibrationPlan {
   int shear_centre = 2;                  // centre runs of the shear design (>= 1)
   int direct_seeds = 1;                  // packings averaged per direct-search evaluation (>= 1)
   int max_evaluations = 8;               // direct-search budget (simulator evaluations); 0: no direct search
-  int elasticity_seeds = 4;              // packings of every elasticity-stage evaluation (>= 1; E scatters ~3 %)
+  // Packings of every elasticity-stage evaluation (>= 1). The tensile modulus scatters by about 4 % between packings
+  // of the default stalk (eight packings: 315 to 350 MPa at one bond set), and a tensile run is cheap (a 20 mm
+  // segment, half a minute), so the stage and the tensile verification use eight.
+  int elasticity_seeds = 8;
   int strength_seeds = 2;                // packings of every strength-stage evaluation (>= 1)
   int scale_evaluations = 4;             // evaluations of each scale stage at most (>= 1)
   int verify_seeds = 3;                  // packings of the verification (>= 1): seeds 1..verify_seeds
@@ -101,6 +104,8 @@ struct CalibrationPlan {
   bool designs() const { return !direct_only && !verify_only && !sequential; }
   bool search() const { return bending && shear && max_evaluations > 0 && !verify_only && !sequential; }
   std::vector<std::uint64_t> verification_seeds() const;  // kVerificationFirstSeed, +1, ... (verify_seeds of them)
+  // The tensile (and Poisson) verification's: as many as the larger of verify_seeds and elasticity_seeds.
+  std::vector<std::uint64_t> tensile_verification_seeds() const;
 };
 
 // The paper's target of a test (sigma_c [Pa], F_max [N] or E [Pa]) and the calibration's relative tolerance on it.

@@ -35,11 +35,15 @@ dem::BreakEvent read_break(dem::ByteReader& r) {
 }
 
 nlohmann::json bond_params_json(const dem::BondParams& b) {
-  return {{"normal_stiffness", b.normal_stiffness}, {"shear_stiffness", b.shear_stiffness},
-          {"tensile_strength", b.tensile_strength}, {"shear_strength", b.shear_strength},
-          {"radius", b.radius}, {"radius_scale", b.radius_scale},
-          {"contact_radius_scale", b.contact_radius_scale},
-          {"shear_criterion", static_cast<int>(b.shear_criterion)}};
+  nlohmann::json j = {{"normal_stiffness", b.normal_stiffness}, {"shear_stiffness", b.shear_stiffness},
+                      {"tensile_strength", b.tensile_strength}, {"shear_strength", b.shear_strength},
+                      {"radius", b.radius}, {"radius_scale", b.radius_scale},
+                      {"contact_radius_scale", b.contact_radius_scale},
+                      {"shear_criterion", static_cast<int>(b.shear_criterion)}};
+  // The EDEM-compatibility options only where set, so that the checkpoints of runs without them keep their settings.
+  if (b.normal_criterion != dem::NormalCriterion::kSigned) j["normal_criterion"] = static_cast<int>(b.normal_criterion);
+  if (b.separation_loss_scale != 0.0) j["separation_loss_scale"] = b.separation_loss_scale;
+  return j;
 }
 
 // "stalk/bond/radius" -> "stalk.bond.radius"
@@ -139,6 +143,10 @@ std::uint64_t model_fingerprint(const dem::Model& m) {
     for (const double v : {c.radius, c.area, c.polar, c.kn_area, c.kt_area, c.kn_inertia, c.kt_polar, c.sigma_max,
                            c.tau_max, c.shear_moment_factor})
       f.add(v);
+    if (c.axial_magnitude != 0.0 || c.separation_scale != 0.0) {  // (absent from models without them)
+      f.add(c.axial_magnitude);
+      f.add(c.separation_scale);
+    }
   }
   return f.h;
 }

@@ -47,6 +47,14 @@ const NumberKey kBondKeys[] = {
 void read_bond(const Reader& r, dem::BondParams& b) {
   double* fields[] = {&b.normal_stiffness, &b.shear_stiffness, &b.tensile_strength, &b.shear_strength, &b.radius};
   for (int i = 0; i < 5; ++i) read_number(r, kBondKeys[i], *fields[i]);
+  // EDEM-compatibility options (dem/bond_law.h), absent from files that do not use them.
+  if (const auto c = r.string("normal_criterion", {"signed", "axial_magnitude"}))
+    b.normal_criterion = *c == "axial_magnitude" ? dem::NormalCriterion::kAxialMagnitude : dem::NormalCriterion::kSigned;
+  if (const auto q = r.number("separation_loss_scale", 1.0, "0 (off) or 1 <= scale < 2")) {
+    b.separation_loss_scale = r.finite(*q);
+    if (!(b.separation_loss_scale == 0.0 || (b.separation_loss_scale >= 1.0 && b.separation_loss_scale < 2.0)))
+      r.out_of_range(*q, "0 (off) or 1 <= scale < 2");
+  }
   r.finish();
   if (b.shear_stiffness < 0.0) b.shear_stiffness = 0.0;
   b.radius_scale = 0.0;  // the file gives R_B in absolute terms
@@ -66,6 +74,8 @@ void write_bond(std::ostringstream& os, const dem::BondParams& b) {
      << "tensile_strength_Pa = " << full(b.tensile_strength) << "\n"
      << "shear_strength_Pa = " << full(b.shear_strength) << "\n"
      << "radius_mm = " << full(b.radius * 1e3) << "\n";
+  if (b.normal_criterion == dem::NormalCriterion::kAxialMagnitude) os << "normal_criterion = \"axial_magnitude\"\n";
+  if (b.separation_loss_scale != 0.0) os << "separation_loss_scale = " << full(b.separation_loss_scale) << "\n";
 }
 
 std::string toml_string(const std::string& s) {

@@ -58,9 +58,9 @@ limit = 2 * runs[min(runs)] - runs[max(runs)]
 assert abs(v["sigma_c_Pa"] - limit) <= 1e-9 * abs(limit), (v["sigma_c_Pa"], runs)
 PY
 # calibrate elasticity: the stiffness pair scaled together to the tensile modulus on packings 4000 to 4003 (k_t/k_n
-# and the strengths kept), then the tensile test verified on packings 1 and 2; no bending or shear run. The coarse
+# and the strengths kept), then the tensile test verified on packings 1 to 4; no bending or shear run. The coarse
 # stalk's packings scatter by tens of per cent, so its verification may fail (exit 3); the stage itself converges.
-"$tool" calibrate elasticity --stalk "$out/coarse.toml" --verify-seeds 2 -j 2 --no-rate-check --no-write \
+"$tool" calibrate elasticity --stalk "$out/coarse.toml" --elasticity-seeds 4 --verify-seeds 2 -j 2 --no-rate-check --no-write \
   --out "$out/cale" > "$out/cale.log" 2>&1 && rc=0 || rc=$?
 [ "$rc" = 0 ] || [ "$rc" = 3 ] || { echo "calibrate elasticity: exit $rc"; cat "$out/cale.log"; exit 1; }
 python3 - "$out/cale/calibration.json" "$out/cale/runs" <<'PY'

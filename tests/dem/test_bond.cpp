@@ -177,6 +177,96 @@ TEST(Bond, AxialLoadShiftsTheBendingMomentAtFailureAsTheCriterionSays) {
   }
 }
 
+// EDEM's axial-magnitude criterion (NormalCriterion::kAxialMagnitude, sigma = -|F_n|/A + |M_t| R_B / I): a pure
+// pull never breaks the bond (held at 3 sigma_max A it stays intact), and axial load of either sign raises the
+// bending moment at failure to (sigma_max + |F_n|/A) I / R_B: 1.6 sigma_max I / R_B under a pull of 0.6 sigma_max A
+// (the signed criterion gives 0.4), 1.5 under a push of 0.5 sigma_max A (the same as the signed criterion).
+TEST(Bond, EdemAxialMagnitudeCriterionRaisesTheBendingMomentUnderAxialLoadOfEitherSign) {
+  const double smax = 2e6, tmax = 1e12;
+  {
+    BondParams p = bond_params(smax, tmax);
+    p.normal_criterion = NormalCriterion::kAxialMagnitude;
+    Pair pull(p);
+    pull.st().velocity[1] = {0.01, 0, 0};
+    const double target = 3.0 * smax * kArea;
+    for (int k = 0; k < 200000 && std::abs(pull.st().bond_fn[0]) < target; ++k) pull.sim->step();
+    EXPECT_GE(std::abs(pull.st().bond_fn[0]), target);
+    EXPECT_TRUE(pull.sim->breaks().empty()) << "a pure pull broke an axial-magnitude bond";
+  }
+  struct Case {
+    const char* name;
+    double axial_fraction;   // of sigma_max A; > 0 tension
+    double moment_fraction;  // predicted M / (sigma_max I / R_B)
+  };
+  for (const Case& c : {Case{"tension 0.6", 0.6, 1.6}, Case{"compression 0.5", -0.5, 1.5}}) {
+    BondParams p = bond_params(smax, tmax);
+    p.normal_criterion = NormalCriterion::kAxialMagnitude;
+    Pair pr(p);
+    const double target = std::abs(c.axial_fraction) * smax * kArea;
+    pr.st().velocity[1] = {c.axial_fraction > 0 ? 0.01 : -0.01, 0, 0};
+    for (int k = 0; k < 100000 && std::abs(pr.st().bond_fn[0]) < target; ++k) pr.sim->step();
+    pr.st().velocity[1] = {0, 0, 0};
+    pr.sim->step();
+    const double fn = pr.st().bond_fn[0];
+    ASSERT_NEAR(std::abs(fn) / target, 1.0, 0.01) << c.name;
+    const double w = 400.0;
+    pr.st().angular_velocity[0] = {0, -0.5 * w, 0};
+    pr.st().angular_velocity[1] = {0, 0.5 * w, 0};
+    double last_moment = 0.0;
+    for (int k = 0; k < 40000 && pr.sim->breaks().empty(); ++k) {
+      last_moment = norm(pr.st().bond_mt[0]);
+      pr.sim->step();
+    }
+    ASSERT_EQ(pr.sim->breaks().size(), 1u) << c.name;
+    const double predicted = (smax + std::abs(fn) / kArea) * kInertia / kRb;
+    EXPECT_NEAR(last_moment / predicted, 1.0, 0.01) << c.name;
+    EXPECT_NEAR(predicted / (smax * kInertia / kRb), c.moment_fraction, 0.01) << c.name;
+    EXPECT_EQ(pr.sim->breaks()[0].mode, BreakMode::kBending) << c.name;
+    // The logged stress is the criterion's: -|F_n|/A + |M_t| R_B / I at the break, about sigma_max.
+    EXPECT_NEAR(pr.sim->breaks()[0].sigma / smax, 1.0, 0.01) << c.name;
+  }
+}
+
+// Separation loss (BondParams::separation_loss_scale s): with strengths no load reaches, a pulled bond is lost on the
+// first step whose centre distance exceeds s (R_i + R_j), logged as mode "separation"; without it the bond holds
+// over twice that travel.
+TEST(Bond, SeparationLossDropsTheBondOnceTheCentresPassTheSeparationDistance) {
+  const double v = 0.1, dt = 1e-8;  // [m/s], the Pair's step [s]
+  for (const double scale : {0.0, 1.05}) {
+    BondParams p = bond_params();
+    p.separation_loss_scale = scale;
+    Pair pr(p);
+    pr.st().velocity[1] = {v, 0, 0};
+    const double limit = 1.05 * 2.0 * kR;
+    const double r0 = norm(pr.st().position[1] - pr.st().position[0]);
+    const int steps = static_cast<int>(2.0 * (limit - r0) / (v * dt));
+    double at_break = 0.0;
+    for (int k = 0; k < steps && pr.sim->breaks().empty(); ++k) {
+      pr.sim->step();
+      at_break = norm(pr.st().position[1] - pr.st().position[0]);
+    }
+    if (scale == 0.0) {
+      EXPECT_TRUE(pr.sim->breaks().empty());
+      continue;
+    }
+    ASSERT_EQ(pr.sim->breaks().size(), 1u);
+    EXPECT_EQ(pr.sim->breaks()[0].mode, BreakMode::kSeparation);
+    // The bond is tested on the positions at the start of the step that broke it: they lie within one step's
+    // travel past the limit (the positions read here are one step further).
+    EXPECT_GT(at_break, limit);
+    EXPECT_LE(at_break, limit + 2.0 * v * dt * (1 + 1e-9));
+    EXPECT_LT(pr.sim->breaks()[0].sigma, p.tensile_strength);  // not a stress break
+  }
+  BondParams bad = bond_params();
+  bad.separation_loss_scale = 0.9;
+  try {
+    bad.validate();
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("bond.separation_loss_scale"), std::string::npos) << e.what();
+  }
+}
+
 // A second bond population (ModelBuilder::bond_group, the stalk's rind): a pair whose two particles are both in
 // the group gets the group's constants, and breaks in tension at the group's sigma_max A; a mixed pair keeps the
 // material's set. Two separate pairs in one model, each pulled apart at the same rate.

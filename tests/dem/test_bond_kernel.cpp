@@ -19,7 +19,9 @@ namespace {
 
 constexpr double kR = 0.2e-3;  // particle radius [m]
 
-std::shared_ptr<const Model> jittered_lattice(std::mt19937_64& rng) {
+// `edem`: the weak population uses EDEM's axial-magnitude criterion and loses bonds past 1.001 (R_i + R_j), its
+// formation radius; the strong one keeps the signed criterion (both paths in one block, gathered).
+std::shared_ptr<const Model> jittered_lattice(std::mt19937_64& rng, bool edem = false) {
   ModelBuilder b;
   const auto soft = b.add_material(test::stalk_material());
   Material stiffer = test::stalk_material();
@@ -45,6 +47,10 @@ std::shared_ptr<const Model> jittered_lattice(std::mt19937_64& rng) {
   weak.tensile_strength = weak.shear_strength = 3e5;  // some break under the loads below
   strong.normal_stiffness *= 1.5;
   strong.tensile_strength = strong.shear_strength = 6e5;
+  if (edem) {  // bonds of the weak population form within 1.001 (R_i + R_j) and are lost past it
+    weak.normal_criterion = NormalCriterion::kAxialMagnitude;
+    weak.contact_radius_scale = weak.separation_loss_scale = 1.001;
+  }
   b.bond_material(soft, weak);
   b.bond_material(hard, strong);
   return b.build();
@@ -85,14 +91,9 @@ void expect_close(const std::vector<Vec3>& a, const std::vector<Vec3>& b, double
   std::printf("%-20s largest difference %.1e of the largest value\n", what, worst);
 }
 
-TEST(BondKernel, VectorKernelMatchesTheScalarLaw) {
-  if (!simd::kHasVectorKernel)
-    GTEST_SKIP() << "this build has no vector bond kernel (" << simd::kLanes << " lanes of " << simd::kIsaName
-                 << "): nothing to compare with the scalar law";
-  std::printf("%s bond kernel (%d lanes) compiled in: comparing it with the scalar law\n", simd::kIsaName,
-              simd::kLanes);
+void compare_kernels(bool edem) {
   std::mt19937_64 rng(11);
-  const auto model = jittered_lattice(rng);
+  const auto model = jittered_lattice(rng, edem);
   ASSERT_GT(model->n_bonds(), 300);
   ASSERT_NE(model->n_bonds() % simd::kLanes, 0) << "the scalar remainder should be covered too";
   ASSERT_GT(model->bond_types.size(), 1u);
@@ -148,7 +149,30 @@ TEST(BondKernel, VectorKernelMatchesTheScalarLaw) {
     }
     EXPECT_LT(fn_err, rel * fn_scale);
     EXPECT_LT(mn_err, rel * mn_scale);
+    if (edem) {
+      int separated = 0;
+      for (const BreakEvent& e : vec.breaks()) separated += e.mode == BreakMode::kSeparation;
+      EXPECT_GT(separated, 0) << "some bonds should be lost to separation";
+      EXPECT_LT(separated, static_cast<int>(vec.breaks().size())) << "and some should break by stress";
+    }
   }
+}
+
+TEST(BondKernel, VectorKernelMatchesTheScalarLaw) {
+  if (!simd::kHasVectorKernel)
+    GTEST_SKIP() << "this build has no vector bond kernel (" << simd::kLanes << " lanes of " << simd::kIsaName
+                 << "): nothing to compare with the scalar law";
+  std::printf("%s bond kernel (%d lanes) compiled in: comparing it with the scalar law\n", simd::kIsaName,
+              simd::kLanes);
+  compare_kernels(false);
+}
+
+// EDEM's axial-magnitude criterion and separation loss (dem/bond_law.h) in the vector kernel as in the scalar law.
+TEST(BondKernel, VectorKernelMatchesTheScalarLawWithTheEdemBondOptions) {
+  if (!simd::kHasVectorKernel)
+    GTEST_SKIP() << "this build has no vector bond kernel (" << simd::kLanes << " lanes of " << simd::kIsaName
+                 << "): nothing to compare with the scalar law";
+  compare_kernels(true);
 }
 
 }  // namespace

@@ -328,6 +328,29 @@ TEST(StalkParams, ModelExtensionsRoundTripAndAreWrittenOnlyWhenOn) {
   EXPECT_EQ(r.spec.strength_weibull_seed, 1u);
 }
 
+// The EDEM-compatibility bond options (dem/bond_law.h) are [bond] keys: read, and written back only when set.
+TEST(StalkParams, EdemBondOptionsRoundTripAndAreWrittenOnlyWhenSet) {
+  StalkParameters p;
+  p.spec.bond.normal_criterion = dem::NormalCriterion::kAxialMagnitude;
+  p.spec.bond.separation_loss_scale = 1.125;
+  const std::string text = to_stalk_toml(p, "edem");
+  const StalkParameters q = parse_stalk_toml(text, "x.toml");
+  EXPECT_EQ(q.spec.bond.normal_criterion, dem::NormalCriterion::kAxialMagnitude);
+  EXPECT_EQ(q.spec.bond.separation_loss_scale, 1.125);
+  const std::string plain = to_stalk_toml(StalkParameters{}, "plain");
+  for (const char* key : {"normal_criterion", "separation_loss_scale"})
+    EXPECT_EQ(plain.find(key), std::string::npos) << key;
+  for (const char* bad : {"[bond]\nnormal_criterion = \"axial\"\n", "[bond]\nseparation_loss_scale = 0.5\n"}) {
+    try {
+      parse_stalk_toml(bad, "bad.toml");
+      FAIL() << "accepted: " << bad;
+    } catch (const std::exception& e) {
+      EXPECT_NE(std::string(e.what()).find("bad.toml:bond."), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("valid"), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(StalkParams, AbsentKeysKeepTheBaseAndOffInheritsBond) {
   const StalkParameters q = parse_stalk_toml("[bond]\ntensile_strength_Pa = 2e7\n[bond_feedback_off]\nshear_strength_Pa = 1e6\n",
                                              "y.toml");

@@ -402,7 +402,8 @@ TEST(CalibrationWorkflow, TheTargetsPlanGivesEachParameterItsOwnMeasurement) {
   EXPECT_EQ(e.spec.test, CalibTest::kTensile);
   EXPECT_EQ(e.spec.target, kPaperYoungsModulus);
   EXPECT_EQ(e.spec.tolerance, kElasticityTolerance);
-  EXPECT_EQ(e.spec.seeds, (std::vector<std::uint64_t>{4000, 4001, 4002, 4003}));
+  EXPECT_EQ(e.spec.seeds.size(), 8u);
+  EXPECT_EQ(e.spec.seeds.front(), 4000u);
   ASSERT_EQ(e.history.size(), 3u);
   EXPECT_NEAR(e.history[1].multiplier, 5.0, 1e-12);                    // 1 / 0.2 with p = 1
   EXPECT_NEAR(e.exponent, 0.8, 1e-12);                                 // the secant slope of the power law
@@ -427,7 +428,7 @@ TEST(CalibrationWorkflow, TheTargetsPlanGivesEachParameterItsOwnMeasurement) {
     EXPECT_TRUE(q.seed == 1000 || q.seed == 1001) << q.seed;
   }
   expect_consecutive_seeds(rec.between("tensile verification started", "tensile verification finished"),
-                           CalibTest::kTensile, 1, 3, "tensile verification");
+                           CalibTest::kTensile, 1, 8, "tensile verification");  // at least elasticity_seeds
   EXPECT_TRUE(r.tensile_verification->passed);
   EXPECT_NEAR(r.tensile_verification->mean, kPaperYoungsModulus, 1e-6 * kPaperYoungsModulus);
   EXPECT_TRUE(r.bending_verification->passed);
@@ -486,7 +487,8 @@ TEST(CalibrationWorkflow, ThePoissonStageSetsTheStiffnessRatioBeforeTheModulus) 
   const ScaleStageResult& p = *r.poisson_stage;
   EXPECT_EQ(p.spec.fields, (std::vector<BondField>{BondField::kShearStiffness}));
   EXPECT_EQ(p.spec.target, kPaperPoissonRatio);
-  EXPECT_EQ(p.spec.seeds, (std::vector<std::uint64_t>{4000, 4001, 4002, 4003}));
+  EXPECT_EQ(p.spec.seeds.size(), 8u);
+  EXPECT_EQ(p.spec.seeds.back(), 4007u);
   // First step with p = -0.4: x 1.3^-2.5 = 0.519 gives nu 0.2567 (-1.3 %), within half the 5 % tolerance.
   ASSERT_EQ(p.history.size(), 2u);
   EXPECT_NEAR(p.history[1].multiplier, std::pow(1.3, -2.5), 1e-12);
