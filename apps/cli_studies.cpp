@@ -83,7 +83,8 @@ void add_calibrate_options(CLI::App* cmd, CalibrateOptions& o) {
   cmd->add_option("--levels-shear", o.levels_shear, "shear factor levels (CSV code,sigma_max_Pa,tau_max_Pa)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--write", o.write_file, "parameter file to write when verified (default: " +
-                                               lab::default_stalk_file().string() + ")");
+                                               lab::default_stalk_file().string() +
+                                               "; elasticity writes only a file named here)");
   cmd->add_flag("!--no-write", o.write, "do not write the parameter file");
   cmd->add_flag("--write-unverified", o.write_unverified,
                 "write the parameter file even when verification fails (it says verified = \"no\", and every run "

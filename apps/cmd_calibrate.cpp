@@ -685,11 +685,13 @@ int run_calibrate_command(const CalibrateOptions& opt) {
   md << "Total wall time of this invocation: " << format_duration(wall)
      << " (finished runs reused from earlier invocations are not counted).\n";
   const fs::path target_file = opt.write_file.empty() ? lab::default_stalk_file() : fs::path(opt.write_file);
-  if ((passed || opt.write_unverified) && opt.write) {
+  // `calibrate elasticity` verifies the modulus alone: it writes only a file named with --write, and says so in it.
+  const bool partial = opt.what == "elasticity";
+  if ((passed || opt.write_unverified) && opt.write && (!partial || !opt.write_file.empty())) {
     result.source = target_file.string();
     result.provenance = {{"method", "stalklab calibrate " + opt.what},
                          {"report", (out / "report.md").string()},
-                         {"verified", passed ? "yes" : "no"},
+                         {"verified", !passed ? "no" : partial ? "elasticity only" : "yes"},
                          {"verification", verification_text},
                          {"version", STALKLAB_VERSION}};
     // The blade force's packing scatter (SD / mean over the verification packings): the interval of a
@@ -702,7 +704,11 @@ int run_calibrate_command(const CalibrateOptions& opt) {
        << target_file.string() << ".\n";
     all["written"] = target_file.string();
   } else {
-    md << "\n" << (passed ? "Not written (--no-write)." : "Verification failed: the parameter file was not changed.")
+    md << "\n"
+       << (!passed ? "Verification failed: the parameter file was not changed."
+           : partial && opt.write ? "Not written: `calibrate elasticity` verifies the modulus alone, so it writes a "
+                                    "parameter file only when --write FILE names one."
+                                  : "Not written (--no-write).")
        << "\n";
   }
   write_file_atomic(out / "calibration.json", all.dump(1) + "\n");
