@@ -156,6 +156,22 @@ grep -q "wrote $out/cmp (results.csv, report.md" "$out/clog"
 ls "$out"/cmp/designs/tiny_a_*/summary.json "$out"/cmp/designs/tiny_b_*/series.csv > /dev/null
 "$tool" compare "$out/tiny_a.toml" "$out/tiny_b.toml" -j 2 --frames 1 --out "$out/cmp" > "$out/clog2" 2>&1 || { cat "$out/clog2"; exit 1; }
 grep -c "already done in" "$out/clog2" | grep -q 2 || { cat "$out/clog2"; exit 1; }
+# --packings 2: the first packings are those runs (reused), the second ones run on the next seed; every design's
+# row gives the mean and 95 % interval over its two packings and a tie group
+"$tool" compare "$out/tiny_a.toml" "$out/tiny_b.toml" -j 2 --frames 1 --packings 2 --out "$out/cmp" > "$out/clog3" 2>&1 ||
+  { cat "$out/clog3"; exit 1; }
+grep -c "already done in" "$out/clog3" | grep -q 2 || { cat "$out/clog3"; exit 1; }
+ls -d "$out"/cmp/designs/tiny_a_p2_* "$out"/cmp/designs/tiny_b_p2_* > /dev/null
+python3 - "$out/cmp/results.csv" <<'PY'
+import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+assert len(rows) == 2, rows
+for r in rows:
+    assert r["packings"] == "2" and r["interval_source"] == "2 packings" and r["tie_group"] in ("1", "2"), r
+    lo, hi, m = (float(r["peak_cutting_force_N_" + k]) for k in ("ci95_low", "ci95_high", "mean"))
+    assert lo <= m <= hi, r
+PY
+grep -q "mean over 2 packings" "$out/cmp/report.md" || { cat "$out/cmp/report.md"; exit 1; }
 sed -e 's/^width_mm = 8/width_mm = -8/' "$out/tiny_a.toml" > "$out/bad_design.toml"
 if "$tool" compare "$out/bad_design.toml" --out "$out/cmpbad" > "$out/cbad" 2>&1; then echo "bad design accepted"; exit 1; fi
 grep -q "bad_design.toml:tools\[0\].mesh.width_mm" "$out/cbad" || { cat "$out/cbad"; exit 1; }
