@@ -177,10 +177,13 @@ inline BondStress bond_stress(const BondConstants& c, const BondMemory& m) {
   return st;
 }
 
-// Elastic energy stored in the bond [J].
-inline double bond_energy(const BondConstants& c, const BondMemory& m) {
-  double e = m.fn * m.fn / c.kn_area + norm2(m.mt) / c.kn_inertia;
-  if (c.kt_area > 0.0) e += norm2(m.ft) / c.kt_area + m.mn * m.mn / c.kt_polar;
+// Elastic energy stored in the bond [J]. Without torque feedback the bond's moments act on no particle, so their
+// springs take no work from the particles and hold none of the mechanical energy: `with_moments` false leaves them
+// out (the forces' springs only).
+inline double bond_energy(const BondConstants& c, const BondMemory& m, bool with_moments = true) {
+  double e = m.fn * m.fn / c.kn_area;
+  if (with_moments) e += norm2(m.mt) / c.kn_inertia;
+  if (c.kt_area > 0.0) e += norm2(m.ft) / c.kt_area + (with_moments ? m.mn * m.mn / c.kt_polar : 0.0);
   return 0.5 * e;
 }
 

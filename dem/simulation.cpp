@@ -660,7 +660,8 @@ Energies Simulation::energies() const {
   for (int b = 0; b < m.n_bonds(); ++b) {
     if (s.bond_broken[b]) continue;
     const BondConstants& c = m.bond_constants(b);
-    e.bond += bond_energy(c, {s.bond_fn[b], s.bond_ft[b], s.bond_mn[b], s.bond_mt[b], s.bond_normal[b]});
+    e.bond += bond_energy(c, {s.bond_fn[b], s.bond_ft[b], s.bond_mn[b], s.bond_mt[b], s.bond_normal[b]},
+                          settings_.bond_torque_feedback);
   }
   auto hertz_energy = [&](int i, int j) {
     const double overlap = m.radius[i] + m.radius[j] - norm(s.position[j] - s.position[i]);

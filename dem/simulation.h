@@ -49,7 +49,7 @@ struct BreakEvent {
 
 struct Energies {
   double kinetic = 0.0;               // translational + rotational [J] (scaled masses)
-  double bond = 0.0;                  // elastic energy stored in intact bonds [J]
+  double bond = 0.0;                  // elastic energy stored in intact bonds [J] (their moments only with torque feedback)
   double contact = 0.0;               // Hertz normal elastic energy 8/15 E* sqrt(R*) d^2.5 of particle pairs [J]
   double wall_work = 0.0;             // work done on the particles by the moving walls and mesh bodies [J]
 };

@@ -538,6 +538,28 @@ TEST(Bond, TorqueFeedbackChangesOnlyTheParticlesTorques) {
   }
 }
 
+// The stored energy counts a bond's moment springs only with torque feedback: without it the moments act on no
+// particle and take no work from them (the energy balance of the health check would otherwise see energy appear).
+// A held pair twisted by theta: 0.5 k_t J theta^2 with feedback, nothing without.
+TEST(Bond, StoredEnergyCountsTheMomentsOnlyWithTorqueFeedback) {
+  for (bool feedback : {true, false}) {
+    BondParams params = bond_params();
+    auto model = test::two_particles(kR, 2.0 * kR, {0.5, 0.5, 0.0}, &params);
+    SimulationSettings s;
+    s.dt = 1e-8;
+    s.bond_torque_feedback = feedback;
+    Simulation sim(model, s);
+    sim.state().fixed = {1, 1};
+    sim.state().angular_velocity[1] = {10.0, 0, 0};  // twist about the bond axis (x)
+    sim.run(100);
+    const double theta = 10.0 * 100 * 1e-8;
+    const double twist = 0.5 * params.shear_stiffness * kPolar * theta * theta;
+    if (feedback) EXPECT_NEAR(sim.energies().bond / twist, 1.0, 1e-6);
+    else EXPECT_EQ(sim.energies().bond, 0.0);
+    EXPECT_NEAR(std::abs(sim.state().bond_mn[0]), params.shear_stiffness * kPolar * theta, 1e-9 * std::abs(sim.state().bond_mn[0]));
+  }
+}
+
 TEST(Bond, InvalidParametersNameTheField) {
   BondParams p = bond_params();
   p.normal_stiffness = -1;
