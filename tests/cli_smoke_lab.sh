@@ -61,7 +61,7 @@ PY
 # and the strengths kept), then the tensile test verified on packings 1 to 4; no bending or shear run. The coarse
 # stalk's packings scatter by tens of per cent, so its verification may fail (exit 3); the stage itself converges.
 "$tool" calibrate elasticity --stalk "$out/coarse.toml" --elasticity-seeds 4 --verify-seeds 2 -j 2 --no-rate-check --no-write \
-  --out "$out/cale" > "$out/cale.log" 2>&1 && rc=0 || rc=$?
+  --accept-non-quasi-static --out "$out/cale" > "$out/cale.log" 2>&1 && rc=0 || rc=$?
 [ "$rc" = 0 ] || [ "$rc" = 3 ] || { echo "calibrate elasticity: exit $rc"; cat "$out/cale.log"; exit 1; }
 python3 - "$out/cale/calibration.json" "$out/cale/runs" <<'PY'
 import glob, json, os, sys
