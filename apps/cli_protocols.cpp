@@ -436,7 +436,7 @@ void add_compare_options(CLI::App* cmd, CompareOptions& o) {
   cmd->add_option("--frames", o.frames, "frames per design (0: none; runs with frames write no checkpoints)")
       ->capture_default_str()->check(CLI::Range(0, 1000));
   cmd->add_option("--packings", o.packings,
-                  "packings per design (the stalk's seed, then +1, +2, ...): every ranked metric gets its mean and 95 % "
+                  "packings per design (the design's stalk seed, then +1, +2, ...): every ranked metric gets its mean and 95 % "
                   "interval over them, and designs whose intervals overlap are marked tied (1: intervals from the "
                   "stalk's pooled packing scatter)")
       ->capture_default_str()->check(CLI::Range(1, 100));

@@ -201,14 +201,14 @@ int run_compare_command(const CompareOptions& opt) {
   std::vector<PoolJob> jobs;
   std::vector<std::size_t> row_of_job;  // the design (row) each job is a packing of
   const lab::StalkParameters stalk_file = lab::default_stalk_parameters();
-  const std::uint64_t first_seed = stalk_file.spec.seed;
   for (const fs::path& f : files) {
     lab::Design d = load_for_run(f.string(), opt.quick, {});  // every file is checked before anything runs
     for (const auto& r : rows)
       if (r.design == d.spec.name)
         throw lab::DesignError(f.string() + ":design.name: '" + d.spec.name + "' is also the name of " + r.design_file);
-    // One run per packing: the first on the stalk's own seed (no --seed: the run a single-packing compare makes),
-    // the others on the seeds after it. Frames for the first packing only.
+    // One run per packing: the first on the design's stalk seed (no --seed: the run a single-packing compare
+    // makes), the others on the seeds after it. Frames for the first packing only.
+    const std::uint64_t first_seed = d.spec.stalk.seed;
     for (int k = 0; k < opt.packings; ++k) {
       PoolJob job;
       job.label = opt.packings > 1 ? d.spec.name + " (packing " + std::to_string(k + 1) + ")" : d.spec.name;

@@ -102,7 +102,7 @@ struct CompareOptions {
   EngineOptions run;                      // engine, -j, --dry-run, checkpoints, Slurm's options (apps/run_engine.h)
   bool quick = false;
   int frames = 4;                         // frames per design (0: none)
-  int packings = 1;                       // packings per design (seeds: the stalk's, then +1, +2, ...)
+  int packings = 1;                       // packings per design (seeds: the design stalk's, then +1, +2, ...)
 };
 int run_compare_command(const CompareOptions& opt);
 
