@@ -36,10 +36,11 @@ const double kInertia = 0.5 * kPolar;
 struct Pair {
   std::shared_ptr<const Model> model;
   std::unique_ptr<Simulation> sim;
-  explicit Pair(const BondParams& p) {
+  explicit Pair(const BondParams& p, bool torque_feedback = true) {
     model = test::two_particles(kR, 2.0 * kR, {0.5, 0.5, 0.0}, &p);
     SimulationSettings s;
     s.dt = 1e-8;
+    s.bond_torque_feedback = torque_feedback;
     sim = std::make_unique<Simulation>(model, s);
     sim->state().fixed = {1, 1};
   }
@@ -485,18 +486,12 @@ TEST(Bond, TorqueFeedbackChangesOnlyTheParticlesTorques) {
   const int steps = 1000;
   State on_state, off_state;
   for (bool feedback : {true, false}) {
-    BondParams params = bond_params();
-    auto model = test::two_particles(kR, 2.0 * kR, {0.5, 0.5, 0.0}, &params);
-    SimulationSettings s;
-    s.dt = 1e-8;
-    s.bond_torque_feedback = feedback;
-    Simulation sim(model, s);
-    sim.state().fixed = {1, 1};
-    sim.state().velocity[1] = {v, 0, 0};
-    sim.state().angular_velocity[0] = {0, -0.5 * w_bend, 0};
-    sim.state().angular_velocity[1] = {w_twist, 0.5 * w_bend, 0};
-    sim.run(steps);
-    (feedback ? on_state : off_state) = sim.state();
+    Pair p(bond_params(), feedback);
+    p.st().velocity[1] = {v, 0, 0};
+    p.st().angular_velocity[0] = {0, -0.5 * w_bend, 0};
+    p.st().angular_velocity[1] = {w_twist, 0.5 * w_bend, 0};
+    p.sim->run(steps);
+    (feedback ? on_state : off_state) = p.st();
   }
   const State& on = on_state;
   const double t = on.time;
@@ -543,20 +538,15 @@ TEST(Bond, TorqueFeedbackChangesOnlyTheParticlesTorques) {
 // A held pair twisted by theta: 0.5 k_t J theta^2 with feedback, nothing without.
 TEST(Bond, StoredEnergyCountsTheMomentsOnlyWithTorqueFeedback) {
   for (bool feedback : {true, false}) {
-    BondParams params = bond_params();
-    auto model = test::two_particles(kR, 2.0 * kR, {0.5, 0.5, 0.0}, &params);
-    SimulationSettings s;
-    s.dt = 1e-8;
-    s.bond_torque_feedback = feedback;
-    Simulation sim(model, s);
-    sim.state().fixed = {1, 1};
-    sim.state().angular_velocity[1] = {10.0, 0, 0};  // twist about the bond axis (x)
-    sim.run(100);
+    const BondParams params = bond_params();
+    Pair p(params, feedback);
+    p.st().angular_velocity[1] = {10.0, 0, 0};  // twist about the bond axis (x)
+    p.sim->run(100);
     const double theta = 10.0 * 100 * 1e-8;
     const double twist = 0.5 * params.shear_stiffness * kPolar * theta * theta;
-    if (feedback) EXPECT_NEAR(sim.energies().bond / twist, 1.0, 1e-6);
-    else EXPECT_EQ(sim.energies().bond, 0.0);
-    EXPECT_NEAR(std::abs(sim.state().bond_mn[0]), params.shear_stiffness * kPolar * theta, 1e-9 * std::abs(sim.state().bond_mn[0]));
+    if (feedback) EXPECT_NEAR(p.sim->energies().bond / twist, 1.0, 1e-6);
+    else EXPECT_EQ(p.sim->energies().bond, 0.0);
+    EXPECT_NEAR(std::abs(p.st().bond_mn[0]), params.shear_stiffness * kPolar * theta, 1e-9 * std::abs(p.st().bond_mn[0]));
   }
 }
 
