@@ -8,9 +8,8 @@
 #include <sstream>
 #include <tuple>
 
-#include <boost/math/distributions/students_t.hpp>
-
 #include "apps/output.h"
+#include "lab/calibration.h"
 
 namespace stalklab::app {
 namespace {
@@ -55,19 +54,11 @@ std::vector<const nlohmann::json*> summaries_of(const CompareRow& r) {
 Interval mean_interval(const std::vector<double>& v, double pooled_relative_sd) {
   Interval iv;
   if (v.empty()) return iv;
-  double mean = 0.0;
-  for (double x : v) mean += x;
-  mean /= static_cast<double>(v.size());
+  double mean, sd;
+  lab::mean_sd(v, mean, sd);
   iv.value = mean;
-  if (v.size() >= 2) {
-    double ss = 0.0;
-    for (double x : v) ss += (x - mean) * (x - mean);
-    const double n = static_cast<double>(v.size());
-    const double half = boost::math::quantile(boost::math::students_t(n - 1.0), 0.975) * std::sqrt(ss / (n - 1.0) / n);
-    iv.low = mean - half;
-    iv.high = mean + half;
-  } else if (std::isfinite(pooled_relative_sd)) {
-    const double half = 1.959963985 * pooled_relative_sd * std::abs(mean);
+  const double half = v.size() >= 2 ? lab::ci95_half_width(v) : lab::kNormal975 * pooled_relative_sd * std::abs(mean);
+  if (std::isfinite(half)) {  // (no pooled scatter: NaN, no interval)
     iv.low = mean - half;
     iv.high = mean + half;
   }
@@ -79,7 +70,7 @@ Interval mean_interval(const std::vector<double>& v, double pooled_relative_sd) 
 Interval wilson_interval(int k, int n) {
   Interval iv;
   if (n <= 0) return iv;
-  const double z = 1.959963985, nn = static_cast<double>(n), p = static_cast<double>(k) / nn;
+  const double z = lab::kNormal975, nn = static_cast<double>(n), p = static_cast<double>(k) / nn;
   const double centre = (p + z * z / (2 * nn)) / (1 + z * z / nn);
   const double half = z / (1 + z * z / nn) * std::sqrt(p * (1 - p) / nn + z * z / (4 * nn * nn));
   iv.value = p;

@@ -87,14 +87,15 @@ void mean_sd(const std::vector<double>& v, double& mean, double& sd) {
   sd = std::sqrt(ss / static_cast<double>(v.size() - 1));
 }
 
-double ci95_relative_of(const std::vector<double>& values, double target) {
+double ci95_half_width(const std::vector<double>& values) {
   if (values.size() < 2) return std::numeric_limits<double>::quiet_NaN();
   double mean, sd;
   mean_sd(values, mean, sd);
   const double n = static_cast<double>(values.size());
-  const double t = boost::math::quantile(boost::math::students_t(n - 1.0), 0.975);
-  return t * sd / std::sqrt(n) / target;
+  return boost::math::quantile(boost::math::students_t(n - 1.0), 0.975) * sd / std::sqrt(n);
 }
+
+double ci95_relative_of(const std::vector<double>& values, double target) { return ci95_half_width(values) / target; }
 
 nlohmann::json bond_to_json(const dem::BondParams& b) {
   return {{"kn_N_per_m3", b.normal_stiffness}, {"kt_N_per_m3", b.shear_stiffness},
@@ -440,7 +441,7 @@ VerificationResult verify(CalibTest test, const dem::BondParams& bond, bool torq
   v.passed = std::abs(v.relative_error) <= tolerance;
   v.ci95_relative = ci95_relative_of(v.values, target);
   if (v.values.size() >= 2 && v.sd > 0.0 && tolerance > 0.0) {
-    const double k = 1.959963985 * v.sd / (tolerance * target);
+    const double k = kNormal975 * v.sd / (tolerance * target);
     v.packings_for_tolerance = static_cast<int>(std::ceil(k * k));
   }
   return v;

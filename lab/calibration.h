@@ -257,9 +257,11 @@ StrengthScalingBound strength_scaling_bound(double bending_mean, double bending_
 // (e.g. a blade that met no force), since such a pair has no ratio.
 std::optional<StrengthScalingBound> paper_strength_scaling_bound(double bending_mean, double shear_mean);
 
-// The 95 % confidence half-width of the mean of `values` (Student t, n - 1 DOF) as a fraction of `target`; NaN for
-// fewer than two values.
+// The 95 % confidence half-width of the mean of `values` (Student t, n - 1 DOF) in their units, and as a fraction of
+// `target`; NaN for fewer than two values.
+double ci95_half_width(const std::vector<double>& values);
 double ci95_relative_of(const std::vector<double>& values, double target);
+inline constexpr double kNormal975 = 1.959963985;  // the normal distribution's 97.5 % quantile (two-sided 95 %)
 
 // Mean and sample standard deviation (0 for fewer than two values).
 void mean_sd(const std::vector<double>& v, double& mean, double& sd);
