@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 #include "apps/output.h"
@@ -270,16 +271,23 @@ std::string fields_text(const std::vector<lab::BondField>& fields) {
   return t;
 }
 
-// What a scale evaluation's runs say beside the response: Poisson's ratio of the tensile runs.
-std::string extra_of(const lab::ScaleEvaluation& e) {
+// The mean Poisson's ratio of a scale evaluation's tensile runs (their summaries' `nu`); none for other runs.
+std::optional<double> poisson_of(const lab::ScaleEvaluation& e) {
   std::vector<double> nu;
   for (const lab::RunResponse& x : e.responses)
     if (x.summary.contains("nu") && x.summary["nu"].is_number()) nu.push_back(x.summary["nu"].get<double>());
-  if (nu.empty()) return "";
+  if (nu.empty()) return std::nullopt;
   double m, sd;
   lab::mean_sd(nu, m, sd);
+  return m;
+}
+
+// What a scale evaluation's runs say beside the response, for the progress line.
+std::string extra_of(const lab::ScaleEvaluation& e) {
+  const std::optional<double> nu = poisson_of(e);
+  if (!nu) return "";
   char b[64];
-  std::snprintf(b, sizeof b, "; Poisson's ratio %.3f", m);
+  std::snprintf(b, sizeof b, "; Poisson's ratio %.3f", *nu);
   return b;
 }
 
@@ -424,8 +432,10 @@ void scale_markdown(std::ostream& md, const lab::ScaleStageResult& r) {
                   e.multiplier, e.mean * u.scale, e.sd * u.scale, 100 * e.relative_error);
     md << b;
     if (r.spec.test == CalibTest::kTensile) {
-      const std::string nu = extra_of(e);
-      md << " " << (nu.empty() ? "" : nu.substr(nu.rfind(' ') + 1)) << " |";
+      const std::optional<double> nu = poisson_of(e);
+      char c[32] = "";
+      if (nu) std::snprintf(c, sizeof c, "%.3f", *nu);
+      md << " " << c << " |";
     }
     md << "\n";
   }
