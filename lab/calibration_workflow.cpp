@@ -44,17 +44,21 @@ DesignLevels levels_from_file(const std::string& file) {
   return l;
 }
 
-std::vector<std::uint64_t> CalibrationPlan::tensile_verification_seeds() const {
+namespace {
+// first, first + 1, ... (n of them)
+std::vector<std::uint64_t> consecutive_seeds(std::uint64_t first, int n) {
   std::vector<std::uint64_t> seeds;
-  for (int s = 0; s < std::max(verify_seeds, elasticity_seeds); ++s)
-    seeds.push_back(kVerificationFirstSeed + static_cast<std::uint64_t>(s));
+  for (int s = 0; s < n; ++s) seeds.push_back(first + static_cast<std::uint64_t>(s));
   return seeds;
+}
+}  // namespace
+
+std::vector<std::uint64_t> CalibrationPlan::tensile_verification_seeds() const {
+  return consecutive_seeds(kVerificationFirstSeed, std::max(verify_seeds, elasticity_seeds));
 }
 
 std::vector<std::uint64_t> CalibrationPlan::verification_seeds() const {
-  std::vector<std::uint64_t> seeds;
-  for (int s = 0; s < verify_seeds; ++s) seeds.push_back(kVerificationFirstSeed + static_cast<std::uint64_t>(s));
-  return seeds;
+  return consecutive_seeds(kVerificationFirstSeed, verify_seeds);
 }
 
 double paper_target(CalibTest test) {
@@ -179,7 +183,7 @@ SettingCalibration calibrate_setting(const CalibrationPlan& plan, const dem::Bon
     spec.test = test;
     spec.fields = std::move(fields);
     spec.start = bond;
-    for (int s = 0; s < seeds; ++s) spec.seeds.push_back(first_seed + static_cast<std::uint64_t>(s));
+    spec.seeds = consecutive_seeds(first_seed, seeds);
     spec.torque_feedback = torque_feedback;
     spec.target = paper_target(test);
     spec.tolerance = tolerance_of(test);
@@ -239,7 +243,7 @@ SettingCalibration calibrate_setting(const CalibrationPlan& plan, const dem::Bon
                    {"shear stiffness alone (k_t/k_n)", {BondField::kShearStiffness}, lo, hi}};
     for (CalibTest t : {CalibTest::kBending, CalibTest::kShear})
       d.targets.push_back({t, paper_target(t), tolerance_of(t)});
-    for (int s = 0; s < plan.direct_seeds; ++s) d.seeds.push_back(kDirectFirstSeed + static_cast<std::uint64_t>(s));
+    d.seeds = consecutive_seeds(kDirectFirstSeed, plan.direct_seeds);
     d.torque_feedback = torque_feedback;
     d.max_evaluations = plan.max_evaluations;
     obs.direct_started(d);
