@@ -67,6 +67,17 @@ int processes_naming(const std::string& text) {
   return n;
 }
 
+// A sweep of coarse bends of a short stalk (400 particles) that breaks under the probe, two probe speeds, about a
+// second a run on one core; `repeats` packings per point, `metrics` as the TOML array's items.
+void write_bend_sweep(const fs::path& file, const std::string& name, int repeats, const std::string& metrics) {
+  std::ofstream(file) << "name = \"" << name << "\"\nprotocol = \"bend\"\n"
+                      << (repeats > 1 ? "repeats = " + std::to_string(repeats) + "\n" : std::string())
+                      << "accept_non_quasi_static = true\nmetrics = [" << metrics << "]\n"
+                         "[fixed]\nparticle_radius_mm = 0.35\nlength_mm = 12\nspan_mm = 9\nstroke_mm = 0.6\n"
+                         "bond_radius_mm = 0.315\nsigma_max = 4e6\ntau_max = 1e6\n"
+                         "[grid]\nspeed_mm_per_s = [1000, 1200]\n";
+}
+
 std::vector<std::string> split_csv_line(const std::string& line) {
   std::vector<std::string> out(1);
   bool quoted = false;
@@ -181,13 +192,8 @@ int kill_three_times(const std::vector<std::string>& args, const fs::path& out, 
 
 TEST(KillResume, SweepKilledThreeTimesEndsWithTheUninterruptedResults) {
   const fs::path root = test::fresh_dir("kill_sweep");
-  // four coarse bends of a short stalk (400 particles) that breaks under the probe, about a second each on one core
-  const fs::path file = root / "sweep.toml";
-  std::ofstream(file) << "name = \"kill test\"\nprotocol = \"bend\"\nrepeats = 2\naccept_non_quasi_static = true\n"
-                         "metrics = [\"F_max_N\", \"broken_bonds\", \"steps\", \"state_hash\"]\n"
-                         "[fixed]\nparticle_radius_mm = 0.35\nlength_mm = 12\nspan_mm = 9\nstroke_mm = 0.6\n"
-                         "bond_radius_mm = 0.315\nsigma_max = 4e6\ntau_max = 1e6\n"
-                         "[grid]\nspeed_mm_per_s = [1000, 1200]\n";
+  const fs::path file = root / "sweep.toml";  // four runs
+  write_bend_sweep(file, "kill test", 2, "\"F_max_N\", \"broken_bonds\", \"steps\", \"state_hash\"");
   const fs::path ref = root / "ref", killed = root / "killed";
   ASSERT_EQ(run({"sweep", file.string(), "--out", ref.string(), "-j", "2", "--checkpoint-every-s", "0"},
                 root / "ref.log"), 0) << test::read_text(root / "ref.log");
@@ -223,12 +229,8 @@ TEST(KillResume, SweepKilledThreeTimesEndsWithTheUninterruptedResults) {
 // is left; the same command continues those runs from the steps they reached and ends with the uninterrupted results.
 TEST(KillResume, SweepStoppedBySigtermContinuesItsRunsFromTheStepsTheyReached) {
   const fs::path root = test::fresh_dir("term_sweep");
-  const fs::path file = root / "sweep.toml";
-  std::ofstream(file) << "name = \"term test\"\nprotocol = \"bend\"\naccept_non_quasi_static = true\n"
-                         "metrics = [\"F_max_N\", \"steps\", \"state_hash\"]\n"
-                         "[fixed]\nparticle_radius_mm = 0.35\nlength_mm = 12\nspan_mm = 9\nstroke_mm = 0.6\n"
-                         "bond_radius_mm = 0.315\nsigma_max = 4e6\ntau_max = 1e6\n"
-                         "[grid]\nspeed_mm_per_s = [1000, 1200]\n";
+  const fs::path file = root / "sweep.toml";  // two runs
+  write_bend_sweep(file, "term test", 1, "\"F_max_N\", \"steps\", \"state_hash\"");
   const fs::path ref = root / "ref", stopped = root / "stopped";
   const std::vector<std::string> args = {"sweep", file.string(), "--out", stopped.string(), "-j", "2",
                                          "--checkpoint-every-s", "0"};
