@@ -77,6 +77,13 @@ bool continues_from_checkpoint(const PoolJob& job) {
   return !job.checkpoint_file.empty() && !job.resume_args.empty() && fs::exists(job.checkpoint_file, ec);
 }
 
+bool job_finished(const PoolJob& job) {
+  std::error_code ec;
+  if (!fs::exists(job.done_file, ec)) return false;
+  if (!job.checkpoint_file.empty() && fs::exists(job.checkpoint_file, ec)) fs::remove_all(job.checkpoint_file.parent_path(), ec);
+  return true;
+}
+
 namespace {
 
 // Starts the job's child; `resume`: with its resume_args, its log appended to.
@@ -130,8 +137,7 @@ std::vector<PoolOutcome> run_pool(const std::vector<PoolJob>& jobs, const PoolOp
   std::vector<PoolOutcome> out(jobs.size());
   std::vector<std::size_t> todo;
   for (std::size_t i = 0; i < jobs.size(); ++i) {
-    std::error_code ec;
-    if (fs::exists(jobs[i].done_file, ec)) {
+    if (job_finished(jobs[i])) {
       out[i].ok = out[i].cached = true;
       if (options.on_done) options.on_done(i, out[i]);
     } else {

@@ -31,6 +31,11 @@ struct PoolJob {
 // Whether `job` starts now as a continuation: it has a checkpoint file and it exists.
 bool continues_from_checkpoint(const PoolJob& job);
 
+// Whether `job` has finished: its done_file exists. A run writes that file last and removes its checkpoint after it,
+// so one killed in between leaves both; the finished run's checkpoint folder is removed here (both engines ask this
+// before reusing a run), and no stale state stays beside a result.
+bool job_finished(const PoolJob& job);
+
 struct PoolOutcome {
   bool ok = false;
   bool cached = false;                // done before this pool started

@@ -214,7 +214,7 @@ std::vector<std::size_t> not_done(const std::vector<PoolJob>& jobs, std::vector<
                                   const PoolOptions& pool) {
   std::vector<std::size_t> todo;
   for (std::size_t i = 0; i < jobs.size(); ++i) {
-    if (!file_exists(jobs[i].done_file)) {
+    if (!job_finished(jobs[i])) {
       todo.push_back(i);
     } else if (out) {
       (*out)[i].ok = (*out)[i].cached = true;

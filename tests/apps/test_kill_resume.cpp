@@ -138,10 +138,14 @@ std::vector<fs::path> run_folders(const fs::path& dir) {
   return out;
 }
 
+// Whether a run under `dir` that has not finished (no summary.json in its folder) has a checkpoint to continue from.
+// (A run killed between writing its summary and removing its checkpoint leaves a finished run's checkpoint, which
+// the next command removes as it starts: that one would send a kill before any run could continue.)
 bool any_checkpoint(const fs::path& dir) {
   std::error_code ec;
   for (auto it = fs::recursive_directory_iterator(dir, ec); !ec && it != fs::recursive_directory_iterator(); ++it)
-    if (it->path().filename() == "checkpoint.bin") return true;
+    if (it->path().filename() == "checkpoint.bin" && !fs::exists(it->path().parent_path().parent_path() / "summary.json"))
+      return true;
   return false;
 }
 

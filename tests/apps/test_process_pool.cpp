@@ -93,6 +93,27 @@ TEST(ProcessPool, AKilledJobLeavesNoResultAndRerunsNextTime) {
   EXPECT_NE(r[0].error.find("killed by signal 9"), std::string::npos) << r[0].error;
 }
 
+// A run killed after writing its summary but before removing its checkpoint left both: it counts as finished, and
+// asking so removes the checkpoint folder; an unfinished run keeps its checkpoint to continue from.
+TEST(ProcessPool, AFinishedRunsLeftoverCheckpointIsRemoved) {
+  const fs::path root = fresh_dir("leftover");
+  PoolJob job;
+  job.folder = root / "run";
+  job.done_file = job.folder / "summary.json";
+  job.checkpoint_file = job.folder / "checkpoint" / "checkpoint.bin";
+  fs::create_directories(job.checkpoint_file.parent_path());
+  std::ofstream(job.checkpoint_file) << "state";
+  EXPECT_FALSE(job_finished(job));
+  EXPECT_TRUE(fs::exists(job.checkpoint_file));
+  std::ofstream(job.done_file) << "{}";
+  EXPECT_TRUE(job_finished(job));
+  EXPECT_FALSE(fs::exists(job.folder / "checkpoint"));
+  EXPECT_TRUE(fs::exists(job.done_file));
+  const std::vector<PoolOutcome> out = run_pool({job}, PoolOptions{});
+  EXPECT_TRUE(out[0].cached);
+  fs::remove_all(root);
+}
+
 TEST(ProcessPool, JobKeysAreStableAndSeparateArguments) {
   EXPECT_EQ(job_key({"bend", "--seed", "1"}), job_key({"bend", "--seed", "1"}));
   EXPECT_NE(job_key({"bend", "--seed", "1"}), job_key({"bend", "--seed", "2"}));
