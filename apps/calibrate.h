@@ -26,6 +26,12 @@ struct RunProtocolSettings {
   bool bending_zero_speed = false;
   // Use runs marked `quasi_static: false` (kinetic/work above the bound up to the peak) instead of refusing them.
   bool accept_non_quasi_static = false;
+  // The zone of a shear request with a fine radius (lab::RunRequest::fine_radius) when the stalk has none of its
+  // own: a slab at mid-length, graded on each side, mass-scaled to the coarse step (the settings whose cost
+  // docs/calibration/fine_resolution.md measured: 1.9e9 particle-steps at a 0.055 mm zone).
+  double zone_width = 1e-3;                           // [m]
+  double zone_transition = 0.5e-3;                    // [m]
+  double zone_mass_scaling = 1.0;                     // dem::StalkSpec::fine_mass_scaling
 };
 
 // Runs each batch of requests as `stalklab bend|shear|tensile --out RUNS/<test>_s<seed>_<key> --threads 1 ...` through
@@ -49,7 +55,10 @@ struct CalibrateOptions {
   std::string stalk_file;                // the start file, also passed to every run; empty: the default stalk
   bool fit_poisson = false;              // elasticity and targets: k_t/k_n to Poisson's ratio 0.26 first
   int elasticity_seeds = 8;              // packings of every elasticity-stage evaluation and the tensile verification
-  int strength_seeds = 2;                // packings of every strength-stage evaluation (targets)
+  int strength_seeds = 2;                // packings of every strength-stage and zone-stage evaluation (targets)
+  // targets: the fine zone's particle radius the zone stage starts from [mm]; negative: the start stalk's zone, else
+  // kDefaultZoneRadiusMm; 0: no zone stage (the shear force verified on the stalk as it is).
+  double zone_radius_mm = -1.0;
   int scale_evaluations = 4;             // evaluations of each scale stage at most
   int verify_seeds = 3;                  // packings of the verification
   bool check_rate = true;                // verification also at half the loading speed (one seed)
@@ -60,6 +69,9 @@ struct CalibrateOptions {
   bool write_unverified = false;         // write it even when verification fails (marked verified = "no")
   RunProtocolSettings protocol;
 };
+// Where the zone stage starts without a stalk zone: the fine-zone radius the blade-force power law put the
+// measured force at (docs/calibration/fine_resolution.md: 0.052-0.056 mm).
+inline constexpr double kDefaultZoneRadiusMm = 0.055;
 int run_calibrate_command(const CalibrateOptions& opt);
 
 struct ValidateOptions {

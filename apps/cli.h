@@ -29,7 +29,9 @@ struct StalkCli {
   std::string file;
   FieldOptions<dem::StalkSpec> fields;
   // The stalk for a run with this torque-feedback setting; `source` says where its parameters came from.
-  dem::StalkSpec resolve(bool torque_feedback, std::string& source) const;
+  // `cutting`: the protocol cuts the stalk (shear, pick); bend and tensile pass false, which leaves out a zone the
+  // file marks `protocols = "cutting"` unless --fine-radius-mm is given.
+  dem::StalkSpec resolve(bool torque_feedback, std::string& source, bool cutting = true) const;
 };
 void add_stalk_options(CLI::App* cmd, StalkCli& c);
 

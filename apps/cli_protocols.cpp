@@ -197,13 +197,17 @@ void add_stalk_options(CLI::App* cmd, StalkCli& c) {
                   "see --check-mass-scaling")->check(CLI::Range(0.0, 1.0));
 }
 
-dem::StalkSpec StalkCli::resolve(bool torque_feedback, std::string& source) const {
+dem::StalkSpec StalkCli::resolve(bool torque_feedback, std::string& source, bool cutting) const {
   const lab::StalkParameters p = file.empty() ? lab::default_stalk_parameters() : lab::load_stalk_toml(file);
   dem::StalkSpec s = p.for_feedback(torque_feedback);
   source = p.source;
   if (const auto v = p.provenance.find("verified"); v != p.provenance.end() && v->second != "yes") {
     const auto what = p.provenance.find("verification");
     source += " [calibration NOT verified: " + (what == p.provenance.end() ? std::string("?") : what->second) + "]";
+  }
+  if (!cutting && s.fine_zone_cutting_only && s.has_fine_zone()) {
+    s.fine_radius = 0.0;  // --fine-radius-mm, when given, puts it back below
+    source += ", its cutting fine zone left out (the coarse body)";
   }
   if (fields.apply_given(s)) source += ", with command-line overrides";
   return s;
@@ -262,7 +266,7 @@ BendOptions to_bend_options(const BendCli& c) {
   c.fields.apply_all(o.spec);
   if (c.full_stroke) o.spec.stop_after_failure = -1.0;
   o.spec.bond_torque_feedback = c.feedback == "on";
-  o.spec.stalk = c.stalk.resolve(o.spec.bond_torque_feedback, o.stalk_source);
+  o.spec.stalk = c.stalk.resolve(o.spec.bond_torque_feedback, o.stalk_source, /*cutting=*/false);
   o.spec.geometry = c.rig == "walls" ? lab::RigGeometry::kWalls : lab::RigGeometry::kMesh;
   return o;
 }
@@ -293,7 +297,7 @@ TensileOptions to_tensile_options(const TensileCli& c) {
   c.fields.apply_all(o.spec);
   o.spec.bond_torque_feedback = c.feedback == "on";
   const double length = lab::TensileSpec::tensile_stalk().length;
-  o.spec.stalk = c.stalk.resolve(o.spec.bond_torque_feedback, o.stalk_source);
+  o.spec.stalk = c.stalk.resolve(o.spec.bond_torque_feedback, o.stalk_source, /*cutting=*/false);
   if (c.cmd->count("--length-mm") == 0) o.spec.stalk.length = length;  // the paper's segment, not the whole stalk
   return o;
 }

@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "apps/cli.h"
+#include "apps/output.h"
 #include "lab/stalk_params.h"
 
 namespace stalklab::app {
@@ -71,6 +72,11 @@ void add_calibrate_options(CLI::App* cmd, CalibrateOptions& o) {
   cmd->add_option("--strength-seeds", o.strength_seeds,
                   "targets: packings of every bending evaluation of the strength multiplier")
       ->capture_default_str()->check(CLI::Range(1, 20));
+  cmd->add_option("--zone-radius-mm", o.zone_radius_mm,
+                  "targets: the fine zone's particle radius the zone stage starts from [mm], which it then fits to the "
+                  "blade force (default: the start stalk's zone, else " + format_number(kDefaultZoneRadiusMm) +
+                  " mm, width 1 mm, graded over 0.5 mm, mass-scaled; 0: no zone stage, the shear force verified on the stalk as it is)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--scale-evaluations", o.scale_evaluations,
                   "elasticity and targets: evaluations of each multiplier's power-law search at most")
       ->capture_default_str()->check(CLI::Range(1, 20));

@@ -52,10 +52,18 @@ std::vector<std::string> run_args(const lab::RunRequest& q, const dem::StalkSpec
     a.insert(a.end(), {"--axial-bond-angle-deg", num(units::degrees(stalk.axial_bond_angle)),
                        "--axial-stiffness-factor", num(stalk.axial_normal_stiffness_factor), "--axial-strength-factor",
                        num(stalk.axial_tensile_strength_factor)});
-  if (stalk.has_fine_zone())
+  if (q.test == lab::CalibTest::kShear && q.fine_radius > 0.0) {  // the zone stage's radius (or the verification's)
+    const bool own = stalk.has_fine_zone();
+    a.insert(a.end(), {"--fine-radius-mm", num(q.fine_radius * 1e3), "--fine-width-mm",
+                       num((own ? stalk.fine_width : ps.zone_width) * 1e3), "--fine-transition-mm",
+                       num((own ? stalk.fine_transition : ps.zone_transition) * 1e3), "--fine-centre-mm",
+                       num(own && stalk.fine_centre >= 0.0 ? stalk.fine_centre * 1e3 : -1.0), "--fine-mass-scaling",
+                       num(own ? stalk.fine_mass_scaling : ps.zone_mass_scaling)});
+  } else if (stalk.has_fine_zone() && (!stalk.fine_zone_cutting_only || q.test == lab::CalibTest::kShear)) {
     a.insert(a.end(), {"--fine-radius-mm", num(stalk.fine_radius * 1e3), "--fine-width-mm", num(stalk.fine_width * 1e3),
                        "--fine-transition-mm", num(stalk.fine_transition * 1e3),
                        "--fine-centre-mm", num(stalk.fine_centre < 0.0 ? -1.0 : stalk.fine_centre * 1e3)});
+  }
   if (stalk.taper != 0.0) a.insert(a.end(), {"--taper", num(stalk.taper)});
   if (stalk.ovality != 0.0) a.insert(a.end(), {"--ovality", num(stalk.ovality)});
   if (stalk.has_strength_scatter())
@@ -98,6 +106,7 @@ lab::Executor make_process_executor(const fs::path& runs_dir, const dem::StalkSp
                     static_cast<unsigned long long>(q.seed), q.bond.normal_stiffness, q.bond.shear_stiffness,
                     q.bond.radius * 1e3, q.bond.tensile_strength, q.bond.shear_strength);
       j.label = label;
+      if (q.fine_radius > 0.0 && q.test == lab::CalibTest::kShear) j.label += " zone " + num(q.fine_radius * 1e3) + " mm";
       if (n >= req.size()) j.label += " (half speed)";
     }
     const std::vector<PoolOutcome> out = engine->run(pj);
@@ -265,10 +274,17 @@ std::string strength_scaling_text(const lab::StrengthScalingBound& sb, const lab
   return b;
 }
 
-std::string fields_text(const std::vector<lab::BondField>& fields) {
+std::string fields_text(const lab::ScaleStageSpec& spec) {
+  if (spec.fine_radius > 0.0) return "the fine zone's particle radius, from " + num(spec.fine_radius * 1e3) + " mm";
   std::string t;
-  for (lab::BondField f : fields) t += (t.empty() ? "" : ", ") + std::string(lab::to_string(f));
+  for (lab::BondField f : spec.fields) t += (t.empty() ? "" : ", ") + std::string(lab::to_string(f));
   return t;
+}
+
+// A scale stage's result in one line: its bond set, and the zone's radius when it scaled that.
+std::string scale_result_line(const lab::ScaleStageResult& r) {
+  if (r.spec.fine_radius > 0.0) return "fine zone radius " + num(r.fine_radius * 1e3) + " mm";
+  return bond_line(r.bond);
 }
 
 // The mean Poisson's ratio of a scale evaluation's tensile runs (their summaries' `nu`); none for other runs.
@@ -302,7 +318,7 @@ class SettingProgress final : public lab::CalibrationObserver {
     const ResponseUnit u = response_unit(spec.test);
     std::printf("\n[%s] %s stage: %s by one multiplier of (%s), %d packings per evaluation, at most %d "
                 "evaluations, target %.4g %s within %.1f %% (the stage aims at half of it)\n", tag_.c_str(),
-                spec.name.c_str(), lab::to_string(spec.test), fields_text(spec.fields).c_str(),
+                spec.name.c_str(), lab::to_string(spec.test), fields_text(spec).c_str(),
                 static_cast<int>(spec.seeds.size()), spec.max_evaluations, spec.target * u.scale, u.unit,
                 100 * spec.tolerance);
     std::fflush(stdout);
@@ -315,7 +331,7 @@ class SettingProgress final : public lab::CalibrationObserver {
                   u.unit, e.sd * u.scale, 100 * e.relative_error, extra_of(e).c_str());
     }
     std::printf("[%s] %s stage %s: %s\n", tag_.c_str(), r.spec.name.c_str(),
-                r.converged ? "converged" : "NOT converged (the best evaluation is kept)", bond_line(r.bond).c_str());
+                r.converged ? "converged" : "NOT converged (the best evaluation is kept)", scale_result_line(r).c_str());
   }
   void design_started(const lab::DesignStageSpec& spec) override {
     const ResponseUnit u = response_unit(spec.test);
@@ -417,12 +433,14 @@ void scale_markdown(std::ostream& md, const lab::ScaleStageResult& r) {
   const ResponseUnit u = response_unit(r.spec.test);
   md << "### "
      << (r.spec.test == CalibTest::kTensile ? "Elasticity"
-         : r.spec.test == CalibTest::kPoisson ? "Poisson's ratio" : "Strength level") << ": ("
-     << fields_text(r.spec.fields) << ") by one multiplier to the " << lab::to_string(r.spec.test) << " target\n\n"
+         : r.spec.test == CalibTest::kPoisson ? "Poisson's ratio"
+         : r.spec.fine_radius > 0.0 ? "Fine zone" : "Strength level") << ": ("
+     << fields_text(r.spec) << ") by one multiplier to the " << lab::to_string(r.spec.test) << " target\n\n"
      << "Target " << r.spec.target * u.scale << " " << u.unit << " within " << 100 * r.spec.tolerance
      << " % (the stage aims at half of it); every evaluation on the same " << r.spec.seeds.size()
      << " packings (seeds " << r.spec.seeds.front() << ".." << r.spec.seeds.back()
-     << "); a power-law search (response ~ multiplier^p, p = 1 at first, then the secant slope).\n\n"
+     << "); a power-law search (response ~ multiplier^p, p = " << format_number(r.spec.exponent)
+     << " at first, then the secant slope).\n\n"
      << "| evaluation | multiplier | mean [" << u.unit << "] | SD | error |" << (r.spec.test == CalibTest::kTensile ? " Poisson's ratio |" : "")
      << "\n|---|---|---|---|---|" << (r.spec.test == CalibTest::kTensile ? "---|" : "") << "\n";
   for (std::size_t i = 0; i < r.history.size(); ++i) {
@@ -440,7 +458,7 @@ void scale_markdown(std::ostream& md, const lab::ScaleStageResult& r) {
     md << "\n";
   }
   md << "\n" << (r.converged ? "Converged" : "**Not converged** (the best evaluation is kept)") << ": "
-     << bond_line(r.bond) << ".";
+     << scale_result_line(r) << ".";
   if (std::isfinite(r.exponent)) md << " Measured exponent p = " << format_number(r.exponent) << ".";
   md << "\n\n";
 }
@@ -526,15 +544,23 @@ void rate_check_markdown(std::ostream& md, const std::vector<lab::RateCheck>& ch
 
 // The report's section of one setting.
 std::string setting_markdown(const lab::SettingCalibration& s, const lab::CalibrationPlan& plan,
+                             const RunProtocolSettings& ps,
                              const std::string& tag, const std::vector<std::string>& plot_notes) {
   std::ostringstream md;
   md << "## Bond torque feedback " << (s.torque_feedback ? "on" : "off") << "\n\nStart: " << bond_line(s.start)
      << "\n\n";
-  for (const std::optional<lab::ScaleStageResult>* st : {&s.poisson_stage, &s.elasticity_stage, &s.strength_stage})
+  for (const std::optional<lab::ScaleStageResult>* st :
+       {&s.poisson_stage, &s.elasticity_stage, &s.strength_stage, &s.zone_stage})
     if (*st) scale_markdown(md, **st);
-  if (plan.sequential && plan.shear)
-    md << "### Shear\n\nVerified, not fitted: the parameter the blade force calibrates is the fine zone's particle "
-          "radius, which this plan keeps as the stalk file gives it.\n\n";
+  if (s.zone_stage)
+    md << "The zone is a cutting zone: the shear runs build it (width " << format_number(ps.zone_width * 1e3)
+       << " mm, graded over " << format_number(ps.zone_transition * 1e3) << " mm on each side, mass scaling "
+       << format_number(ps.zone_mass_scaling) << "); bending and tensile runs stay on the coarse body, since "
+          "neither the bending strength nor the modulus depends on the particle size "
+          "(docs/calibration/bond_ratio_study.md).\n\n";
+  else if (plan.sequential && plan.shear)
+    md << "### Shear\n\nVerified, not fitted (no zone stage: --zone-radius-mm 0): the parameter the blade force "
+          "calibrates is the fine zone's particle radius, which this plan keeps as the stalk file gives it.\n\n";
   for (const std::optional<lab::DesignStageResult>* d : {&s.bending_design, &s.shear_design})
     if (*d) design_markdown(md, **d, tag);
   if (plan.verify_only) {
@@ -570,6 +596,14 @@ lab::CalibrationPlan plan_of(const CalibrateOptions& opt) {
           .bending_zero_speed = opt.protocol.bending_zero_speed};
 }
 
+// The zone stage's start radius [m] for the start stalk (0: no zone stage): --zone-radius-mm, else the stalk's own
+// zone, else kDefaultZoneRadiusMm; only the sequential plan (targets) with shear has the stage.
+double zone_radius_of(const CalibrateOptions& opt, const dem::StalkSpec& stalk) {
+  if (opt.what != "targets") return 0.0;
+  if (opt.zone_radius_mm >= 0.0) return opt.zone_radius_mm * 1e-3;
+  return stalk.has_fine_zone() ? stalk.fine_radius : kDefaultZoneRadiusMm * 1e-3;
+}
+
 struct SettingReport {
   lab::SettingCalibration result;
   std::string markdown;
@@ -589,11 +623,13 @@ SettingReport calibrate_and_report(const CalibrateOptions& opt, bool feedback, c
   half.blade_speed *= 0.5;
   half.tensile_speed *= 0.5;
   const lab::Executor slow = make_process_executor(out / "runs", stalk, half, engine);
-  const lab::CalibrationPlan plan = plan_of(opt);
+  lab::CalibrationPlan plan = plan_of(opt);
+  plan.zone_radius = zone_radius_of(opt, stalk);
+  plan.zone_radius_limit = stalk.particle_radius;
   SettingProgress progress(tag, dir);
   SettingReport r;
   r.result = lab::calibrate_setting(plan, stalk.bond, feedback, run, slow, &progress);
-  r.markdown = setting_markdown(r.result, plan, tag, progress.plot_notes());
+  r.markdown = setting_markdown(r.result, plan, ps, tag, progress.plot_notes());
   return r;
 }
 
@@ -613,6 +649,9 @@ int run_calibrate_command(const CalibrateOptions& opt) {
     throw std::invalid_argument("calibrate --direct-only: the direct search needs both tests ('all') and "
                                 "--max-evaluations > 0 (got '" + opt.what + "', " +
                                 std::to_string(opt.max_evaluations) + ")");
+  if (opt.zone_radius_mm >= 0.0 && opt.what != "targets")
+    throw std::invalid_argument("calibrate " + opt.what + " --zone-radius-mm: the zone stage belongs to 'targets' "
+                                "(the other plans verify the shear force on the stalk file's own zone)");
   if (opt.verify_only && opt.direct_only)
     throw std::invalid_argument("calibrate: --verify-only and --direct-only exclude each other (--verify-only runs no "
                                 "search; --direct-only runs one)");
@@ -683,6 +722,17 @@ int run_calibrate_command(const CalibrateOptions& opt) {
     passed = passed && r.result.passed;
     if (fb) {
       result.spec.bond = r.result.bond;
+      if (r.result.zone_stage) {  // the calibrated cutting zone (the shear runs' zone, at the fitted radius)
+        const bool own = start.spec.has_fine_zone();
+        result.spec.fine_radius = r.result.fine_radius;
+        if (!own) {
+          result.spec.fine_width = ps.zone_width;
+          result.spec.fine_transition = ps.zone_transition;
+          result.spec.fine_centre = -1.0;
+          result.spec.fine_mass_scaling = ps.zone_mass_scaling;
+        }
+        result.spec.fine_zone_cutting_only = true;
+      }
       if (const auto& v = r.result.shear_verification; v && v->values.size() >= 2 && v->mean > 0.0)
         shear_sd_relative = v->sd / v->mean;
     } else {

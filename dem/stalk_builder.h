@@ -91,6 +91,12 @@ struct StalkSpec {
   // the coarse one instead of lambda times it. Legitimate only where the run stays quasi-static (DESIGN.md):
   // every protocol reports it, and --check-mass-scaling reruns with f / 2 and states the change in F_max.
   double fine_mass_scaling = 0.0;
+  // Which protocols build the zone: every one (false), or only those where a blade cuts (true: shear, pick,
+  // compare, sweeps; bend and tensile then run the coarse body, unless their command line names a fine radius).
+  // The calibrated stalk's zone is a cutting zone: its radius is fitted to the blade force, and neither the bending
+  // strength nor the modulus depends on the particle size (docs/calibration/bond_ratio_study.md), so building it
+  // under the bending probe would only cost (a 0.055 mm zone doubles a bending run's particle-steps).
+  bool fine_zone_cutting_only = false;
   // Density factor of a particle of bond scale lambda (1 outside the fine zone).
   double fine_mass_factor(double lambda) const {
     return lambda < 1.0 ? 1.0 + fine_mass_scaling * (1.0 / (lambda * lambda) - 1.0) : 1.0;

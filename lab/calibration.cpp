@@ -340,7 +340,14 @@ void ScaleStageSpec::validate() const {
   auto bad = [&](const std::string& field, const std::string& valid) {
     throw std::invalid_argument("scale stage '" + name + "': " + field + " (valid: " + valid + ")");
   };
-  if (fields.empty()) bad("no bond field to scale", "one or more of kn, kt, R_B, sigma_max, tau_max");
+  if (fine_radius > 0.0) {
+    if (!fields.empty()) bad("bond fields and a fine radius", "one knob: bond fields, or fine_radius > 0 alone");
+    if (test != CalibTest::kShear) bad(std::string("fine radius for the ") + to_string(test) + " test",
+                                       "the shear test (the zone is where the blade cuts)");
+    if (!std::isfinite(fine_radius)) bad("fine radius " + std::to_string(fine_radius), "a finite radius > 0 m");
+  } else if (fields.empty()) {
+    bad("no bond field to scale", "one or more of kn, kt, R_B, sigma_max, tau_max, or fine_radius > 0");
+  }
   if (seeds.empty()) bad("no packing seed", ">= 1 seed");
   if (!(target > 0.0) || !std::isfinite(target)) bad("target " + std::to_string(target), "a positive number");
   if (!(tolerance > 0.0 && tolerance < 1.0)) bad("tolerance " + std::to_string(tolerance), "in (0, 1)");
@@ -362,7 +369,7 @@ ScaleStageResult run_scale_stage(const ScaleStageSpec& spec, const Executor& run
   };
   auto evaluate = [&](double m) {
     std::vector<RunRequest> req;
-    for (std::uint64_t s : spec.seeds) req.push_back({spec.test, bond_at(m), s, spec.torque_feedback});
+    for (std::uint64_t s : spec.seeds) req.push_back({spec.test, bond_at(m), s, spec.torque_feedback, spec.fine_radius * m});
     ScaleEvaluation e;
     e.multiplier = m;
     e.responses = run(req);
@@ -402,6 +409,7 @@ ScaleStageResult run_scale_stage(const ScaleStageSpec& spec, const Executor& run
   for (std::size_t i = 1; i < r.history.size(); ++i)
     if (std::abs(r.history[i].relative_error) < std::abs(r.history[r.best].relative_error)) r.best = i;
   r.bond = bond_at(r.history[r.best].multiplier);
+  r.fine_radius = spec.fine_radius * r.history[r.best].multiplier;
   r.converged = std::abs(r.history[r.best].relative_error) <= aim;
   return r;
 }
@@ -416,24 +424,46 @@ nlohmann::json ScaleStageResult::to_json() const {
   }
   nlohmann::json f = nlohmann::json::array();
   for (BondField b : spec.fields) f.push_back(to_string(b));
-  return {{"stage", spec.name}, {"test", to_string(spec.test)}, {"fields", f}, {"start", bond_to_json(spec.start)},
-          {"target", spec.target}, {"tolerance", spec.tolerance}, {"seeds", spec.seeds},
-          {"bounds", {spec.lower, spec.upper}}, {"evaluations", hist}, {"best", best},
-          {"multiplier", history.empty() ? nlohmann::json(nullptr) : nlohmann::json(history[best].multiplier)},
-          {"exponent_measured", number_or_null(exponent)}, {"converged", converged}, {"bond", bond_to_json(bond)}};
+  if (spec.fine_radius > 0.0) f.push_back("fine_radius");
+  nlohmann::json j = {{"stage", spec.name}, {"test", to_string(spec.test)}, {"fields", f},
+                      {"start", bond_to_json(spec.start)}, {"target", spec.target}, {"tolerance", spec.tolerance},
+                      {"seeds", spec.seeds}, {"bounds", {spec.lower, spec.upper}}, {"evaluations", hist},
+                      {"best", best},
+                      {"multiplier", history.empty() ? nlohmann::json(nullptr) : nlohmann::json(history[best].multiplier)},
+                      {"exponent_measured", number_or_null(exponent)}, {"converged", converged},
+                      {"bond", bond_to_json(bond)}};
+  if (spec.fine_radius > 0.0) {
+    j["fine_radius_start_m"] = spec.fine_radius;
+    j["fine_radius_m"] = fine_radius;
+  }
+  return j;
+}
+
+std::vector<RunRequest> verification_requests(CalibTest test, const dem::BondParams& bond, bool torque_feedback,
+                                              const std::vector<std::uint64_t>& seeds, double fine_radius) {
+  std::vector<RunRequest> req;
+  for (std::uint64_t s : seeds) req.push_back({test, bond, s, torque_feedback, fine_radius});
+  return req;
 }
 
 VerificationResult verify(CalibTest test, const dem::BondParams& bond, bool torque_feedback,
                           const std::vector<std::uint64_t>& seeds, double target, double tolerance,
-                          const Executor& run) {
+                          const Executor& run, double fine_radius) {
+  const std::vector<RunRequest> req = verification_requests(test, bond, torque_feedback, seeds, fine_radius);
+  return verification_of(req, run(req), target, tolerance);
+}
+
+VerificationResult verification_of(const std::vector<RunRequest>& req, const std::vector<RunResponse>& res,
+                                   double target, double tolerance) {
+  if (req.empty() || res.size() != req.size())
+    throw CalibrationError("verification: " + std::to_string(res.size()) + " responses for " +
+                           std::to_string(req.size()) + " runs");
+  const CalibTest test = req.front().test;
   VerificationResult v;
   v.test = test;
   v.target = target;
   v.tolerance = tolerance;
-  v.seeds = seeds;
-  std::vector<RunRequest> req;
-  for (std::uint64_t s : seeds) req.push_back({test, bond, s, torque_feedback});
-  const std::vector<RunResponse> res = run(req);
+  for (const RunRequest& q : req) v.seeds.push_back(q.seed);
   require_all_ok(std::string("verification (") + to_string(test) + ")", req, res);
   for (const RunResponse& x : res) v.values.push_back(x.value);
   mean_sd(v.values, v.mean, v.sd);

@@ -56,6 +56,9 @@ struct RunRequest {
   dem::BondParams bond;
   std::uint64_t seed = 1;                // packing seed
   bool torque_feedback = true;
+  // Shear only: the particle radius of the fine zone the blade cuts through [m] (dem::StalkSpec::fine_radius);
+  // 0: the stalk as the executor's stalk spec builds it. The zone stage varies it; bending and tensile runs keep 0.
+  double fine_radius = 0.0;
 };
 
 struct RunResponse {
@@ -161,7 +164,9 @@ DirectStageResult run_direct_stage(const DirectStageSpec& spec, const Executor& 
 
 // ---- scale stage: one target, one multiplier ----
 // One response set by one multiplier of a group of bond fields (their ratios stay): the stiffness pair (k_n, k_t)
-// sets the tensile modulus, the strength pair (sigma_max, tau_max) the bending strength. Each evaluation averages
+// sets the tensile modulus, the strength pair (sigma_max, tau_max) the bending strength. Or, instead of bond
+// fields, the fine zone's particle radius (ScaleStageSpec::fine_radius > 0): it sets the blade force, which goes
+// like r^0.64 at fixed strengths while the bending strength does not depend on r (kBladeForceRadiusExponent). Each evaluation averages
 // the same packings (common random numbers, so that the packing scatter does not move the search). The search
 // assumes a power law, response ~ m^p: the first step takes p = spec.exponent (1 for both pairs: a bonded network's
 // modulus is linear in the bond stiffness at a fixed k_t/k_n, and an elastic-brittle network's failure load is
@@ -173,8 +178,11 @@ DirectStageResult run_direct_stage(const DirectStageSpec& spec, const Executor& 
 struct ScaleStageSpec {
   std::string name;                      // "elasticity", "strength"
   CalibTest test = CalibTest::kTensile;
-  std::vector<BondField> fields;         // multiplied together
+  std::vector<BondField> fields;         // multiplied together (empty when fine_radius > 0)
   dem::BondParams start;                 // the multiplier is relative to this
+  // > 0: the stage multiplies this fine-zone particle radius [m] (RunRequest::fine_radius) instead of bond fields;
+  // shear only, the bond set stays `start`.
+  double fine_radius = 0.0;
   std::vector<std::uint64_t> seeds;      // packings of every evaluation
   bool torque_feedback = true;
   double target = 0.0;                   // response units (E [Pa], sigma_c [Pa], F_max [N])
@@ -198,10 +206,15 @@ struct ScaleStageResult {
   std::vector<ScaleEvaluation> history;
   std::size_t best = 0;                  // the evaluation nearest the target
   dem::BondParams bond;                  // start with the best multiplier
+  double fine_radius = 0.0;              // [m] the spec's fine radius times the best multiplier (0: a bond stage)
   double exponent = 0.0;                 // the last secant slope measured (NaN with one evaluation)
   bool converged = false;                // the best mean is within half the tolerance
   nlohmann::json to_json() const;
 };
+
+// The blade force's exponent in the particle radius at fixed bond strengths, F_max ~ r^0.64 (measured over
+// r = 0.12-0.4 mm: docs/calibration/bond_ratio_study.md); the zone stage's first step.
+inline constexpr double kBladeForceRadiusExponent = 0.64;
 
 // Throws CalibrationError naming the failed runs when a run fails, std::invalid_argument for a bad spec.
 ScaleStageResult run_scale_stage(const ScaleStageSpec& spec, const Executor& run);
@@ -222,9 +235,15 @@ struct VerificationResult {
   nlohmann::json to_json() const;
 };
 
+// The runs of one test's verification: one request per seed (fine_radius as RunRequest's).
+std::vector<RunRequest> verification_requests(CalibTest test, const dem::BondParams& bond, bool torque_feedback,
+                                              const std::vector<std::uint64_t>& seeds, double fine_radius = 0.0);
+// The verification of those requests' responses (throws CalibrationError naming the failed runs).
+VerificationResult verification_of(const std::vector<RunRequest>& requests, const std::vector<RunResponse>& responses,
+                                   double target, double tolerance);
 VerificationResult verify(CalibTest test, const dem::BondParams& bond, bool torque_feedback,
                           const std::vector<std::uint64_t>& seeds, double target, double tolerance,
-                          const Executor& run);
+                          const Executor& run, double fine_radius = 0.0);
 
 // The calibration's acceptance tolerances on the paper's two means (issue: bending within 2 %, shear within 3 %).
 inline constexpr double kBendingTolerance = 0.02;

@@ -133,6 +133,10 @@ nlohmann::json SettingCalibration::to_json() const {
   if (poisson_stage) j["poisson_stage"] = poisson_stage->to_json();
   if (elasticity_stage) j["elasticity_stage"] = elasticity_stage->to_json();
   if (strength_stage) j["strength_stage"] = strength_stage->to_json();
+  if (zone_stage) {
+    j["zone_stage"] = zone_stage->to_json();
+    j["fine_radius_m"] = fine_radius;
+  }
   for (const std::optional<DesignStageResult>* d : {&bending_design, &shear_design})
     if (*d) j[(*d)->spec.name + "_design"] = (*d)->to_json();
   if (direct) j["direct"] = direct->to_json();
@@ -166,6 +170,12 @@ SettingCalibration calibrate_setting(const CalibrationPlan& plan, const dem::Bon
   if (plan.verify_seeds < 1)
     throw std::invalid_argument("calibration plan: verify_seeds " + std::to_string(plan.verify_seeds) +
                                 " (valid: >= 1)");
+  if (plan.zone_radius > 0.0 && (!plan.sequential || !plan.shear))
+    throw std::invalid_argument("calibration plan: the zone stage belongs to the sequential plan with shear");
+  if (plan.zone_radius > 0.0 && !(plan.zone_radius < 0.95 * plan.zone_radius_limit))
+    throw std::invalid_argument("calibration plan: zone_radius " + std::to_string(plan.zone_radius * 1e3) +
+                                " mm (valid: below 0.95 of the coarse particle radius, " +
+                                std::to_string(plan.zone_radius_limit * 1e3) + " mm)");
   if (plan.check_rate && !run_half_speed)
     throw std::invalid_argument("calibration plan: a rate check needs a half-speed executor");
   CalibrationObserver none;
@@ -206,6 +216,29 @@ SettingCalibration calibrate_setting(const CalibrationPlan& plan, const dem::Bon
     R.strength_stage = scale_stage("strength", CalibTest::kBending,
                                    {BondField::kTensileStrength, BondField::kShearStrength}, kStrengthFirstSeed,
                                    plan.strength_seeds);
+  // The fine zone's radius to the blade force, the strengths just set (F_max ~ r^0.64: kBladeForceRadiusExponent).
+  // The bounds keep the zone finer than the coarse body and no finer than a quarter of the start.
+  if (plan.zone_radius > 0.0 && !plan.verify_only) {
+    ScaleStageSpec spec;
+    spec.name = "zone";
+    spec.test = CalibTest::kShear;
+    spec.start = bond;
+    spec.fine_radius = plan.zone_radius;
+    spec.seeds = consecutive_seeds(kZoneFirstSeed, plan.strength_seeds);
+    spec.torque_feedback = torque_feedback;
+    spec.target = paper_target(CalibTest::kShear);
+    spec.tolerance = tolerance_of(CalibTest::kShear);
+    spec.exponent = kBladeForceRadiusExponent;
+    spec.max_evaluations = plan.scale_evaluations;
+    spec.lower = 0.25;
+    spec.upper = 0.95 * plan.zone_radius_limit / plan.zone_radius;
+    obs.scale_started(spec);
+    R.zone_stage = run_scale_stage(spec, run);
+    obs.scale_finished(*R.zone_stage);
+    R.fine_radius = R.zone_stage->fine_radius;
+  } else if (plan.zone_radius > 0.0) {
+    R.fine_radius = plan.zone_radius;  // --verify-only: the zone as given
+  }
 
   auto design = [&](const DesignStageSpec& spec) {
     obs.design_started(spec);
@@ -261,11 +294,28 @@ SettingCalibration calibrate_setting(const CalibrationPlan& plan, const dem::Bon
   const std::vector<std::uint64_t> vseeds = plan.verification_seeds();
   R.passed = true;
   const std::vector<std::uint64_t> tseeds = plan.tensile_verification_seeds();
+  // One batch for every test, so that the executor keeps its workers busy; the Poisson reading is the tensile
+  // runs' other response (the same runs, which the executor's cache serves twice).
+  std::vector<std::vector<RunRequest>> parts;
+  std::vector<RunRequest> all;
   for (CalibTest t : tests) {
     const bool tensile = t == CalibTest::kTensile || t == CalibTest::kPoisson;
+    parts.push_back(verification_requests(t, bond, torque_feedback, tensile ? tseeds : vseeds,
+                                          t == CalibTest::kShear ? R.fine_radius : 0.0));
     obs.verification_started(t, tensile ? tseeds : vseeds);
-    const VerificationResult v =
-        verify(t, bond, torque_feedback, tensile ? tseeds : vseeds, paper_target(t), tolerance_of(t), run);
+    all.insert(all.end(), parts.back().begin(), parts.back().end());
+  }
+  const std::vector<RunResponse> responses = run(all);
+  if (responses.size() != all.size())
+    throw CalibrationError("verification: the executor returned " + std::to_string(responses.size()) +
+                           " responses for " + std::to_string(all.size()) + " runs");
+  std::size_t at = 0;
+  for (std::size_t k = 0; k < tests.size(); ++k) {
+    const CalibTest t = tests[k];
+    const std::vector<RunResponse> part(responses.begin() + static_cast<std::ptrdiff_t>(at),
+                                        responses.begin() + static_cast<std::ptrdiff_t>(at + parts[k].size()));
+    at += parts[k].size();
+    const VerificationResult v = verification_of(parts[k], part, paper_target(t), tolerance_of(t));
     obs.verification_finished(v);
     R.passed = R.passed && v.passed;
     (t == CalibTest::kBending ? R.bending_verification
@@ -279,7 +329,8 @@ SettingCalibration calibrate_setting(const CalibrationPlan& plan, const dem::Bon
   }
   if (plan.check_rate) {
     std::vector<RunRequest> req;
-    for (CalibTest t : tests) req.push_back({t, bond, kRateCheckSeed, torque_feedback});
+    for (CalibTest t : tests)
+      req.push_back({t, bond, kRateCheckSeed, torque_feedback, t == CalibTest::kShear ? R.fine_radius : 0.0});
     obs.rate_check_started(kRateCheckSeed);
     const std::vector<RunResponse> fast = run(req);   // the verification's runs again (a cache reuses them)
     const std::vector<RunResponse> slow = run_half_speed(req);

@@ -16,8 +16,10 @@
 // The sequential plan (`stalklab calibrate targets`) gives each parameter its own measurement: stage 0, then the
 // bending strength by one strength multiplier (sigma_max, tau_max together; a scale stage, lab/calibration.h),
 // which leaves the modulus alone; no response surface and no direct search (both move the stiffness, which the
-// modulus has fixed). The shear force is verified, not fitted: the parameter it calibrates is the fine zone's
-// particle radius, which a bond set does not hold.
+// modulus has fixed). The shear force's parameter is the fine zone's particle radius (a bond set does not hold
+// it): with CalibrationPlan::zone_radius > 0 a zone stage scales it until the blade force is 8.62 N (bending and
+// tensile runs stay on the coarse body: neither depends on the particle size, docs/calibration/bond_ratio_study.md),
+// and the shear verification runs at the fitted radius; without it the shear force is verified as the stalk is.
 #pragma once
 
 #include <cstdint>
@@ -44,6 +46,7 @@ inline constexpr std::uint64_t kVerificationFirstSeed = 1;
 inline constexpr std::uint64_t kElasticityFirstSeed = 4000;  // the Poisson stage's too (the same tensile runs)
 // The sequential plan's strength stage uses the bending design's range (a plan has one or the other).
 inline constexpr std::uint64_t kStrengthFirstSeed = kBendingDesignFirstSeed;
+inline constexpr std::uint64_t kZoneFirstSeed = 5000;     // the sequential plan's fine-zone stage
 // The rate check reruns the verification's first packing, whose full-speed run the verification made already.
 inline constexpr std::uint64_t kRateCheckSeed = kVerificationFirstSeed;
 
@@ -93,7 +96,11 @@ struct CalibrationPlan {
   // of the default stalk (eight packings: 315 to 350 MPa at one bond set), and a tensile run is cheap (a 20 mm
   // segment, half a minute), so the stage and the tensile verification use eight.
   int elasticity_seeds = 8;
-  int strength_seeds = 2;                // packings of every strength-stage evaluation (>= 1)
+  int strength_seeds = 2;                // packings of every strength-stage and zone-stage evaluation (>= 1)
+  // The sequential plan's zone stage: the fine zone's particle radius it starts from [m] (> 0 adds the stage to a
+  // plan with shear; 0: none) and the coarse particle radius, which the zone must stay below (0.95 of it at most).
+  double zone_radius = 0.0;
+  double zone_radius_limit = 0.0;
   int scale_evaluations = 4;             // evaluations of each scale stage at most (>= 1)
   int verify_seeds = 3;                  // packings of the verification (>= 1): seeds 1..verify_seeds
   bool check_rate = true;                // the loading-rate check after the verification
@@ -158,7 +165,8 @@ struct RateCheck {
 struct SettingCalibration {
   bool torque_feedback = true;
   dem::BondParams start;                 // the bond set the workflow started from
-  std::optional<ScaleStageResult> poisson_stage, elasticity_stage, strength_stage;
+  std::optional<ScaleStageResult> poisson_stage, elasticity_stage, strength_stage, zone_stage;
+  double fine_radius = 0.0;              // [m] the zone stage's radius, the shear verification's (0: no zone stage)
   std::optional<DesignStageResult> bending_design, shear_design;
   std::optional<DirectStageResult> direct;
   std::optional<VerificationResult> bending_verification, shear_verification, tensile_verification,
@@ -168,7 +176,8 @@ struct SettingCalibration {
   dem::BondParams bond;                  // the result: the last stage's bond set, the one verified
   bool passed = false;                   // every verified test within its tolerance
 
-  // The setting's object in calibration.json: "poisson_stage", "elasticity_stage", "strength_stage", "<stage>_design", "direct", "verification_<test>",
+  // The setting's object in calibration.json: "poisson_stage", "elasticity_stage", "strength_stage", "zone_stage"
+  // with "fine_radius_m", "<stage>_design", "direct", "verification_<test>",
   // "strength_scaling_bound", "rate_check_<test>" (successful checks only) where present, "bond", "passed".
   nlohmann::json to_json() const;
 };
@@ -196,7 +205,9 @@ class CalibrationObserver {
 // half-speed runs (both tests at half the loading speed) through `run_half_speed`, which may be empty when the
 // plan has no rate check. Throws CalibrationError when a stage's runs fail (lab/calibration.h) and
 // std::invalid_argument for a plan without a test, with verify_seeds (or a scale stage's seeds or evaluations) < 1,
-// a sequential plan without the elasticity stage, or a rate check but no half-speed executor.
+// a sequential plan without the elasticity stage, a zone stage outside a sequential plan with shear or without a
+// zone_radius_limit above zone_radius / 0.95, or a rate check but no half-speed executor. The verification's
+// tests run as one batch (the executor runs them side by side).
 SettingCalibration calibrate_setting(const CalibrationPlan& plan, const dem::BondParams& start, bool torque_feedback,
                                      const Executor& run, const Executor& run_half_speed,
                                      CalibrationObserver* observer = nullptr);

@@ -151,6 +151,7 @@ StalkParameters read_stalk_file(const Reader& top, const StalkParameters& base) 
     read_number(*r, {"centre_mm", 1e-3, ">= 0 mm (default: mid-length)", -1e-300}, p.spec.fine_centre);
     read_number(*r, {"mass_scaling", 1.0, "0 (none) to 1 (the zone's time step equals the coarse body's)", -1e-300},
                 p.spec.fine_mass_scaling);
+    if (const auto w = r->string("protocols", {"all", "cutting"})) p.spec.fine_zone_cutting_only = *w == "cutting";
     r->finish();
     if (p.spec.fine_mass_scaling > 1.0)
       r->fail("mass_scaling", "must lie in [0, 1] (1: the zone's time step equals the coarse body's)");
@@ -257,6 +258,8 @@ std::string to_stalk_toml(const StalkParameters& p, const std::string& header_co
        << "transition_mm = " << full(s.fine_transition * 1e3) << "\n";
     if (s.fine_centre >= 0.0) os << "centre_mm = " << full(s.fine_centre * 1e3) << "\n";
     if (s.fine_mass_scaling > 0.0) os << "mass_scaling = " << full(s.fine_mass_scaling) << "\n";
+    if (s.fine_zone_cutting_only)
+      os << "protocols = \"cutting\"  # built where a blade cuts (shear, pick, compare); bend and tensile: coarse\n";
   }
   os << "\n[bond]  # bond torque feedback on\n";
   write_bond(os, s.bond);

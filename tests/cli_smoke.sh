@@ -107,6 +107,25 @@ grep -q "badrind.toml:rind.strength_factor: -2 is out of range" "$out/rbad" || {
 grep -q 'of them in the fine zone' "$out/flog" || { cat "$out/flog"; exit 1; }
 python3 -c "import json, sys; z = json.load(open(sys.argv[1]))['stalk']['fine_zone']; assert z['particles'] > 0 and z['transition_m'] == 0.0005, z" \
   "$out/fine/summary.json"
+# a cutting zone (protocols = "cutting", as calibrate targets writes it): shear builds it, bend runs the coarse body
+cat > "$out/cutzone.toml" <<'TOML'
+[stalk]
+length_mm = 14
+particle_radius_mm = 0.35
+packing = "random"
+[fine_zone]
+particle_radius_mm = 0.25
+width_mm = 1
+transition_mm = 0.5
+protocols = "cutting"
+TOML
+"$tool" bend --stalk "$out/cutzone.toml" --span-mm 10 --stroke-mm 0.1 --speed-mm-per-s 500 --out "$out/cutbend" \
+  > "$out/cblog" 2>&1 || { cat "$out/cblog"; exit 1; }
+grep -q 'cutting fine zone left out' "$out/cblog" || { echo "bend built a cutting zone"; cat "$out/cblog"; exit 1; }
+python3 -c "import json, sys; assert 'fine_zone' not in json.load(open(sys.argv[1]))['stalk']" "$out/cutbend/summary.json"
+"$tool" shear --stalk "$out/cutzone.toml" --stroke-mm 0.3 --speed-mm-per-s 1000 --out "$out/cutshear" > "$out/cslog" 2>&1 \
+  || { cat "$out/cslog"; exit 1; }
+python3 -c "import json, sys; assert json.load(open(sys.argv[1]))['stalk']['fine_zone']['particles'] > 0" "$out/cutshear/summary.json"
 if "$tool" shear --packing fcc --fine-radius-mm 0.1 --out "$out/f2" > "$out/fbad" 2>&1; then echo "fcc fine zone accepted"; exit 1; fi
 grep -q 'stalk.fine_radius' "$out/fbad" || { cat "$out/fbad"; exit 1; }
 # compare: two tiny designs (short coarse stalk, fast blade) as two processes, the ranked table and the report

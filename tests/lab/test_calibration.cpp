@@ -300,6 +300,15 @@ TEST(StalkParams, RoundTripKeepsEveryValue) {
   EXPECT_NEAR(q.spec.fine_transition, 1e-3, 1e-15);
   EXPECT_LT(q.spec.fine_centre, 0.0);  // mid-length: not written
   EXPECT_EQ(text.find("centre_mm"), std::string::npos);
+  EXPECT_FALSE(q.spec.fine_zone_cutting_only);  // every protocol builds it: not written
+  EXPECT_EQ(text.find("protocols"), std::string::npos);
+  // A cutting zone (calibrate targets writes one) says so and reads back as one.
+  p.spec.fine_zone_cutting_only = true;
+  const std::string cutting = to_stalk_toml(p, "cutting zone");
+  EXPECT_NE(cutting.find("protocols = \"cutting\""), std::string::npos) << cutting;
+  EXPECT_TRUE(parse_stalk_toml(cutting, "c.toml").spec.fine_zone_cutting_only);
+  EXPECT_FALSE(parse_stalk_toml("[stalk]\npacking = \"random\"\n[fine_zone]\nparticle_radius_mm = 0.1\n"
+                                "protocols = \"all\"\n", "a.toml").spec.fine_zone_cutting_only);
 }
 
 // The model extensions (taper, ovality, bond-strength scatter) are [stalk] keys: read, and written back only when
@@ -394,6 +403,8 @@ TEST(StalkParams, BadFilesNameFileTableAndKey) {
   expect_error(random + "[fine_zone]\nparticle_radius_mm = 0.1\ncentre_mm = 50\n",
                "bad.toml:fine_zone.centre_mm: must lie within the stalk");
   expect_error(random + "[fine_zone]\nradius_mm = 0.1\n", "bad.toml:fine_zone.radius_mm: unknown key");
+  expect_error(random + "[fine_zone]\nparticle_radius_mm = 0.1\nprotocols = \"bend\"\n",
+               "bad.toml:fine_zone.protocols: 'bend' is not valid (valid: all, cutting)");
   expect_error("[stalk]\ntaper = 1\n", "bad.toml:stalk.taper: 1 is out of range (valid: -1 < t < 1");
   expect_error("[stalk]\novality = 0.5\n", "bad.toml:stalk.ovality: 0.5 is out of range (valid: 0 <= e < 0.5");
   expect_error("[stalk]\nweibull_modulus = 0.3\n", "bad.toml:stalk.weibull_modulus: out of range (valid: 0 (no scatter) or 0.5 <= m <= 1000)");

@@ -25,6 +25,7 @@ struct LoggedRun {
   bool half_speed = false;
   bool torque_feedback = true;
   dem::BondParams bond;
+  double fine_radius = 0.0;
 };
 
 // Responses are power laws of the bond parameters about the built-in levels' centres, equal to the paper's targets
@@ -56,22 +57,25 @@ struct SyntheticStalk {
   double poisson(const dem::BondParams& b) const {
     return 0.2 * std::pow(b.shear_stiffness / b.normal_stiffness / 0.32, -0.38);
   }
-  double shear(const dem::BondParams& b) const {
+  // A fine zone (radius r > 0) lowers the blade force as r / 0.2 mm, a steeper law than the zone stage's
+  // first guess (0.64), so that its secant step shows.
+  double shear(const dem::BondParams& b, double fine_radius = 0.0) const {
     return kPaperShearForce * shear_at_centre * std::pow(b.tensile_strength / 1.2e7, 0.7) *
-           std::pow(b.shear_strength / 4.0e6, 0.25) * std::pow(b.shear_stiffness / 0.8e11, 0.1);
+           std::pow(b.shear_strength / 4.0e6, 0.25) * std::pow(b.shear_stiffness / 0.8e11, 0.1) *
+           (fine_radius > 0.0 ? fine_radius / 0.2e-3 : 1.0);
   }
   Executor executor(bool half_speed) {
     return [this, half_speed](const std::vector<RunRequest>& req) {
       std::vector<RunResponse> res;
       for (const RunRequest& q : req) {
-        log.push_back({q.test, q.seed, half_speed, q.torque_feedback, q.bond});
+        log.push_back({q.test, q.seed, half_speed, q.torque_feedback, q.bond, q.fine_radius});
         RunResponse r;
         if (half_speed && q.test == CalibTest::kBending && !half_speed_error.empty()) {
           r.error = half_speed_error;
         } else {
           r.ok = true;
           const double v = q.test == CalibTest::kBending ? bending(q.bond)
-                           : q.test == CalibTest::kShear ? shear(q.bond)
+                           : q.test == CalibTest::kShear ? shear(q.bond, q.fine_radius)
                            : q.test == CalibTest::kPoisson ? poisson(q.bond) : tensile(q.bond);
           r.value = v * packing(q.seed) *
                     (half_speed ? half_speed_factor : 1.0);
@@ -139,6 +143,14 @@ std::set<std::string> keys_of(const nlohmann::json& j) {
   return k;
 }
 
+// The runs of `runs` that are of `test` (the verification runs its tests as one batch).
+std::vector<LoggedRun> of_test(const std::vector<LoggedRun>& runs, CalibTest test) {
+  std::vector<LoggedRun> r;
+  for (const LoggedRun& q : runs)
+    if (q.test == test) r.push_back(q);
+  return r;
+}
+
 // Every run of `runs` is of `test` at full speed, and their seeds are first, first + 1, ... in order.
 void expect_consecutive_seeds(const std::vector<LoggedRun>& runs, CalibTest test, std::uint64_t first,
                               std::size_t count, const char* stage) {
@@ -162,8 +174,8 @@ TEST(CalibrationWorkflow, TheFullPlanRunsEveryStageInOrderOnItsOwnPackings) {
   EXPECT_EQ(rec.names(), (std::vector<std::string>{
                              "bending design started", "bending design finished", "shear design started",
                              "shear design finished", "direct started", "direct finished",
-                             "bending verification started", "bending verification finished",
-                             "shear verification started", "shear verification finished", "strength bound",
+                             "bending verification started", "shear verification started",
+                             "bending verification finished", "shear verification finished", "strength bound",
                              "rate check started", "rate check finished"}));
   // Seeds: each stage its own range; the design stages one packing per run (Box–Behnken: 12 + 3 centre runs;
   // 3x3: 9 with one centre run + 1 more).
@@ -174,9 +186,9 @@ TEST(CalibrationWorkflow, TheFullPlanRunsEveryStageInOrderOnItsOwnPackings) {
   const std::vector<LoggedRun> direct = rec.between("direct started", "direct finished");
   ASSERT_FALSE(direct.empty());
   for (const LoggedRun& q : direct) EXPECT_TRUE(q.seed == 3000 || q.seed == 3001) << q.seed;
-  expect_consecutive_seeds(rec.between("bending verification started", "bending verification finished"),
+  expect_consecutive_seeds(of_test(rec.between("bending verification started", "bending verification finished"), CalibTest::kBending),
                            CalibTest::kBending, 1, 3, "bending verification");
-  expect_consecutive_seeds(rec.between("shear verification started", "shear verification finished"),
+  expect_consecutive_seeds(of_test(rec.between("shear verification started", "shear verification finished"), CalibTest::kShear),
                            CalibTest::kShear, 1, 3, "shear verification");
   ASSERT_TRUE(r.bending_design && r.shear_design && r.direct && r.bending_verification && r.shear_verification);
   EXPECT_EQ(r.direct->spec.seeds, (std::vector<std::uint64_t>{3000, 3001}));
@@ -290,7 +302,7 @@ TEST(CalibrationWorkflow, DirectOnlySearchesWiderBoundsFromTheStart) {
   const SettingCalibration r = calibrate_setting(plan, start, true, stalk.executor(false), Executor{}, &rec);
   EXPECT_EQ(rec.names(), (std::vector<std::string>{
                              "direct started", "direct finished", "bending verification started",
-                             "bending verification finished", "shear verification started",
+                             "shear verification started", "bending verification finished",
                              "shear verification finished", "strength bound"}));
   ASSERT_TRUE(r.direct);
   EXPECT_EQ(r.direct->spec.start.normal_stiffness, start.normal_stiffness);
@@ -391,8 +403,8 @@ TEST(CalibrationWorkflow, TheTargetsPlanGivesEachParameterItsOwnMeasurement) {
   EXPECT_EQ(rec.names(), (std::vector<std::string>{
                              "elasticity stage started", "elasticity stage finished", "strength stage started",
                              "strength stage finished", "tensile verification started",
-                             "tensile verification finished", "bending verification started",
-                             "bending verification finished", "shear verification started",
+                             "bending verification started", "shear verification started",
+                             "tensile verification finished", "bending verification finished",
                              "shear verification finished", "strength bound", "rate check started",
                              "rate check finished"}));
   ASSERT_TRUE(r.elasticity_stage && r.strength_stage && r.tensile_verification && r.bending_verification &&
@@ -427,7 +439,7 @@ TEST(CalibrationWorkflow, TheTargetsPlanGivesEachParameterItsOwnMeasurement) {
     EXPECT_EQ(q.test, CalibTest::kBending);
     EXPECT_TRUE(q.seed == 1000 || q.seed == 1001) << q.seed;
   }
-  expect_consecutive_seeds(rec.between("tensile verification started", "tensile verification finished"),
+  expect_consecutive_seeds(of_test(rec.between("tensile verification started", "tensile verification finished"), CalibTest::kTensile),
                            CalibTest::kTensile, 1, 8, "tensile verification");  // at least elasticity_seeds
   EXPECT_TRUE(r.tensile_verification->passed);
   EXPECT_NEAR(r.tensile_verification->mean, kPaperYoungsModulus, 1e-6 * kPaperYoungsModulus);
@@ -446,6 +458,74 @@ TEST(CalibrationWorkflow, TheTargetsPlanGivesEachParameterItsOwnMeasurement) {
                                                 "passed"}));
   EXPECT_EQ(j["elasticity_stage"]["evaluations"].size(), 3u);
   EXPECT_EQ(j["elasticity_stage"]["multiplier"].get<double>(), e.history[2].multiplier);
+}
+
+// The zone stage (`calibrate targets` with a zone radius): after the strength level, the fine zone's particle radius
+// alone to the blade force, on its own packings (5000, 5001), from 0.06 mm with p = 0.64 first and then the secant
+// slope (1 on this stalk); the bond set stays the strength stage's; the shear verification runs at the fitted
+// radius, the bending and tensile runs on the coarse body (radius 0).
+TEST(CalibrationWorkflow, TheZoneStageFitsTheFineRadiusToTheBladeForce) {
+  SyntheticStalk stalk;
+  stalk.scatter = 0.0;
+  stalk.bending_at_centre = 0.5;
+  stalk.shear_at_centre = 12.0;  // the coarse body's blade force, far above the target
+  Recorder rec(stalk.log);
+  CalibrationPlan plan;
+  plan.elasticity = plan.sequential = true;
+  plan.check_rate = false;
+  plan.zone_radius = 0.06e-3;
+  plan.zone_radius_limit = 0.2e-3;
+  const SettingCalibration r = calibrate_setting(plan, centre_bond(), true, stalk.executor(false), Executor{}, &rec);
+  EXPECT_EQ(rec.names(), (std::vector<std::string>{
+                             "elasticity stage started", "elasticity stage finished", "strength stage started",
+                             "strength stage finished", "zone stage started", "zone stage finished",
+                             "tensile verification started", "bending verification started",
+                             "shear verification started", "tensile verification finished",
+                             "bending verification finished", "shear verification finished", "strength bound"}));
+  ASSERT_TRUE(r.strength_stage && r.zone_stage && r.shear_verification);
+  const ScaleStageResult& z = *r.zone_stage;
+  EXPECT_EQ(z.spec.test, CalibTest::kShear);
+  EXPECT_TRUE(z.spec.fields.empty());
+  EXPECT_EQ(z.spec.fine_radius, 0.06e-3);
+  EXPECT_EQ(z.spec.exponent, kBladeForceRadiusExponent);
+  EXPECT_EQ(z.spec.seeds, (std::vector<std::uint64_t>{5000, 5001}));
+  EXPECT_NEAR(z.spec.upper, 0.95 * 0.2 / 0.06, 1e-12);
+  // The exact radius on this stalk: F(r) = F(0.06 mm) r / 0.06 mm = 8.62 N.
+  const double f06 = stalk.shear(r.strength_stage->bond, 0.06e-3);
+  const double exact = 0.06e-3 * kPaperShearForce / f06;
+  ASSERT_EQ(z.history.size(), 3u) << z.to_json().dump();
+  EXPECT_NEAR(z.history[1].multiplier, std::pow(kPaperShearForce / f06, 1.0 / 0.64), 1e-12);  // the first guess
+  EXPECT_NEAR(z.exponent, 1.0, 1e-12);
+  EXPECT_TRUE(z.converged);
+  EXPECT_NEAR(r.fine_radius, exact, 1e-9 * exact);
+  EXPECT_EQ(z.fine_radius, r.fine_radius);
+  EXPECT_EQ(z.bond.tensile_strength, r.strength_stage->bond.tensile_strength);  // the bond set is left alone
+  EXPECT_EQ(r.bond.tensile_strength, r.strength_stage->bond.tensile_strength);
+  for (const LoggedRun& q : rec.between("zone stage started", "zone stage finished")) {
+    EXPECT_EQ(q.test, CalibTest::kShear);
+    EXPECT_GT(q.fine_radius, 0.0);
+  }
+  for (const LoggedRun& q : rec.between("tensile verification started", "shear verification finished"))
+    EXPECT_EQ(q.fine_radius, q.test == CalibTest::kShear ? r.fine_radius : 0.0) << to_string(q.test);
+  for (const LoggedRun& q : rec.between("elasticity stage started", "strength stage finished"))
+    EXPECT_EQ(q.fine_radius, 0.0);
+  EXPECT_TRUE(r.shear_verification->passed);
+  EXPECT_NEAR(r.shear_verification->mean, kPaperShearForce, 1e-9 * kPaperShearForce);
+  const nlohmann::json j = r.to_json();
+  EXPECT_NEAR(j["fine_radius_m"].get<double>(), exact, 1e-9 * exact);
+  EXPECT_EQ(j["zone_stage"]["fields"], nlohmann::json::array({"fine_radius"}));
+  EXPECT_EQ(j["zone_stage"]["fine_radius_start_m"].get<double>(), 0.06e-3);
+
+  // Refused: a zone stage outside the sequential plan, or one that starts at or above 0.95 of the coarse radius.
+  CalibrationPlan bad = plan;
+  bad.sequential = false;
+  EXPECT_THROW(calibrate_setting(bad, centre_bond(), true, stalk.executor(false), Executor{}), std::invalid_argument);
+  bad = plan;
+  bad.zone_radius = 0.19e-3;
+  EXPECT_THROW(calibrate_setting(bad, centre_bond(), true, stalk.executor(false), Executor{}), std::invalid_argument);
+  bad = plan;
+  bad.shear = false;
+  EXPECT_THROW(calibrate_setting(bad, centre_bond(), true, stalk.executor(false), Executor{}), std::invalid_argument);
 }
 
 // The elasticity plan alone (`calibrate elasticity`): the modulus stage and its verification, nothing else.
@@ -481,8 +561,8 @@ TEST(CalibrationWorkflow, ThePoissonStageSetsTheStiffnessRatioBeforeTheModulus) 
   const SettingCalibration r = calibrate_setting(plan, start, true, stalk.executor(false), Executor{}, &rec);
   EXPECT_EQ(rec.names(), (std::vector<std::string>{"poisson stage started", "poisson stage finished",
                                                    "elasticity stage started", "elasticity stage finished",
-                                                   "tensile verification started", "tensile verification finished",
-                                                   "poisson verification started", "poisson verification finished"}));
+                                                   "tensile verification started", "poisson verification started",
+                                                   "tensile verification finished", "poisson verification finished"}));
   ASSERT_TRUE(r.poisson_stage && r.elasticity_stage && r.poisson_verification && r.tensile_verification);
   const ScaleStageResult& p = *r.poisson_stage;
   EXPECT_EQ(p.spec.fields, (std::vector<BondField>{BondField::kShearStiffness}));
@@ -550,7 +630,10 @@ TEST(ScaleStage, AFailedRunStopsTheStageAndABadSpecIsNamed) {
   }
   for (auto change : {+[](ScaleStageSpec& s) { s.fields.clear(); }, +[](ScaleStageSpec& s) { s.seeds.clear(); },
                       +[](ScaleStageSpec& s) { s.target = -1; }, +[](ScaleStageSpec& s) { s.tolerance = 1.5; },
-                      +[](ScaleStageSpec& s) { s.max_evaluations = 0; }, +[](ScaleStageSpec& s) { s.upper = 0.5; }}) {
+                      +[](ScaleStageSpec& s) { s.max_evaluations = 0; }, +[](ScaleStageSpec& s) { s.upper = 0.5; },
+                      // a fine radius beside bond fields, and one for a test without a blade
+                      +[](ScaleStageSpec& s) { s.fine_radius = 0.05e-3; },
+                      +[](ScaleStageSpec& s) { s.fields.clear(); s.fine_radius = 0.05e-3; }}) {
     ScaleStageSpec bad = spec;
     change(bad);
     try {
