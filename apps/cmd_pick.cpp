@@ -87,6 +87,11 @@ int run_pick_command(const PickOptions& opt) {
               spec.bond_torque_feedback ? "on" : "off");
   if (const std::string ext = lab::describe_model_extensions(st); !ext.empty())
     std::printf("model extensions: %s\n", ext.c_str());
+  if (st.has_fine_zone()) {  // where run_picking will put it (lab/cutting_zone.h)
+    lab::ZonePlacement zone;
+    lab::with_cutting_zone_placed(spec, zone);
+    std::printf("fine zone: %.3f mm particles; %s\n", st.fine_radius * 1e3, zone.note.c_str());
+  }
   std::fflush(stdout);
   if (opt.quick)
     std::printf("QUICK preview: stalk particles of %.2f mm (bond radius and stiffness scaled, lab::coarsened_stalk), "

@@ -12,6 +12,7 @@ add_library(stalklab_lab
   calibration_workflow.cpp
   # the picking pose and design files
   picking.cpp
+  cutting_zone.cpp
   design_file.cpp
   # calibration statistics: design tables, designs of experiments, response surfaces, optimisation, `rsm`
   design_table.cpp

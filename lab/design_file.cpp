@@ -48,7 +48,17 @@ void read_stalk(const std::optional<Reader>& t, const std::string& source, const
     }
     // The geometry keys are those of the parameter file's [stalk] table, read by the same code over the file's
     // values.
-    const bool overrides = read_stalk_table(r, params.spec);
+    bool overrides = read_stalk_table(r, params.spec);
+    // The cutting zone's centre, given: the zone stays there instead of following the tools' paths
+    // (lab/cutting_zone.h).
+    double centre = -1.0;
+    bounded(r, "fine_zone_centre_mm", 1e-3, 0.0, params.spec.length, "0 to the stalk's length [mm]", centre);
+    if (centre >= 0.0) {
+      if (!params.spec.has_fine_zone())
+        r.fail("fine_zone_centre_mm", "the stalk has no fine zone to place (its parameter file has no [fine_zone])");
+      params.spec.fine_centre = centre;
+      overrides = true;
+    }
     r.finish();
     if (overrides) {
       try {

@@ -760,11 +760,8 @@ class PickingRun {
   std::string fruit_record_, gripper_record_;
 };
 
-}  // namespace
-
-PickingResult run_picking(const PickingSpec& spec, const PickingObserver& observer,
-                          const RunCheckpoints& checkpoints) {
-  spec.validate();
+// The run of a spec whose cutting zone is placed (run_picking's work after with_cutting_zone_placed).
+PickingResult run_placed(const PickingSpec& spec, const PickingObserver& observer, const RunCheckpoints& checkpoints) {
   const bool resuming = !checkpoints.resume.empty();
   nlohmann::json settings;
   if (resuming || checkpoints.policy.enabled()) settings = spec.settings_json();
@@ -780,6 +777,27 @@ PickingResult run_picking(const PickingSpec& spec, const PickingObserver& observ
   run.resume(from.record);
   run.advance();
   return run.summarise();
+}
+
+}  // namespace
+
+PickingSpec with_cutting_zone_placed(const PickingSpec& spec, ZonePlacement& placement) {
+  PickingSpec s = spec;
+  std::vector<effectors::Tool> tools;
+  if (spec.stalk.has_fine_zone() && spec.stalk.fine_zone_cutting_only && spec.stalk.fine_centre < 0.0)
+    for (const effectors::ToolSpec& t : spec.tools) tools.push_back(effectors::build_tool(t));
+  s.stalk = place_cutting_zone(spec.stalk, tools, spec.max_time, placement);
+  return s;
+}
+
+PickingResult run_picking(const PickingSpec& given, const PickingObserver& observer,
+                          const RunCheckpoints& checkpoints) {
+  given.validate();
+  ZonePlacement zone;
+  const PickingSpec spec = with_cutting_zone_placed(given, zone);
+  PickingResult r = run_placed(spec, observer, checkpoints);
+  r.zone = zone;
+  return r;
 }
 
 nlohmann::json PickingResult::summary(const PickingSpec& spec) const {
@@ -844,7 +862,16 @@ nlohmann::json PickingResult::summary(const PickingSpec& spec) const {
   j["bond_torque_feedback"] = spec.bond_torque_feedback;
   j["state_hash"] = hash_text(state_hash);
   j["resumed_from_step"] = resumed_from_step >= 0 ? json(resumed_from_step) : json(nullptr);
-  j["stalk"] = stalk_json(spec.stalk, stalk);
+  dem::StalkSpec placed = spec.stalk;
+  if (zone.placed) {
+    placed.fine_centre = zone.centre;
+    placed.fine_width = zone.width;
+  }
+  j["stalk"] = stalk_json(placed, stalk);
+  j["cutting_zone"] = {{"placed", zone.placed}, {"note", zone.note}};
+  if (zone.placed)
+    j["cutting_zone"].update({{"swept_x_min_m", zone.x_min}, {"swept_x_max_m", zone.x_max},
+                              {"centre_m", zone.centre}, {"width_m", zone.width}});
   j["bond"] = bond_json(spec.stalk.bond);
   return j;
 }

@@ -34,6 +34,7 @@
 #include "effectors/gripper.h"
 #include "effectors/tool.h"
 #include "lab/checkpoint.h"
+#include "lab/cutting_zone.h"
 #include "lab/loading.h"
 #include "lab/severance.h"
 #include "lab/stalk_params.h"
@@ -144,6 +145,9 @@ struct PickingResult {
   int threads = 1;
   dem::StalkStats stalk;
   std::uint64_t state_hash = 0;          // Simulation::state_hash at the run's end
+  // Where the stalk's cutting zone went (lab/cutting_zone.h): placed along the moving tools' paths, or why not.
+  // The summary's stalk shows the zone as placed, with this beside it as `cutting_zone`.
+  ZonePlacement zone;
   std::int64_t resumed_from_step = -1;   // the step of the checkpoint the run continued from; -1: none
   nlohmann::json summary(const PickingSpec& spec) const;   // summary.json: named keys with units
   std::string series_csv() const;                           // the time series, one row per sample
@@ -171,8 +175,13 @@ struct PickingObserver {
 // threads and resumed_from_step, on any thread count (tests/lab/test_checkpoint.cpp). Writing checkpoints does
 // not change the run. The observer sees only the steps the run takes (a resumed run's `step` starts after the
 // checkpoint).
+// The run's stalk has its cutting zone placed along the moving tools' paths first (place_cutting_zone over
+// [0, max_time]; PickingResult::zone).
 PickingResult run_picking(const PickingSpec& spec, const PickingObserver& observer = {},
                           const RunCheckpoints& checkpoints = {});
+
+// The spec with its stalk's cutting zone placed as run_picking places it (builds the tools once for that).
+PickingSpec with_cutting_zone_placed(const PickingSpec& spec, ZonePlacement& placement);
 
 // The lead cutter (the first moving tool) and its travel at time t [m]: along its first linear direction
 // (Kinematics::travel), else the path of its material point that starts on the stalk axis at the tool origin's x

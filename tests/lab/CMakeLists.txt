@@ -15,3 +15,4 @@ stalklab_add_test(test_lab_calibration_workflow SOURCES test_calibration_workflo
 stalklab_add_test(test_lab_picking SOURCES test_picking.cpp LIBS stalklab::lab)
 # The picking tests read the bundled designs (examples/designs/).
 target_compile_definitions(test_lab_picking PRIVATE STALKLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+stalklab_add_test(test_lab_cutting_zone SOURCES test_cutting_zone.cpp LIBS stalklab::lab)
