@@ -15,6 +15,8 @@
 //   particle_radius_mm = 0.2              #   diameter_mm length_mm particle_radius_mm packing seed
 //                                         #   radius_spread solid_fraction taper ovality weibull_modulus
 //                                         #   weibull_seed
+//   fine_zone_centre_mm = 18              #   the file's cutting zone stays here instead of following the
+//                                         #   tools' paths (lab/cutting_zone.h)
 //
 //   [scenario]                            # optional
 //   gravity = 9.81                        #   [m/s^2] along -x
