@@ -1,5 +1,6 @@
 # Process pool and atomic file output: shared by the commands and tested on their own (tests/apps).
-add_library(stalklab_runner process_pool.cpp output.cpp sweep.cpp compare.cpp slurm.cpp run_engine.cpp)
+add_library(stalklab_runner process_pool.cpp output.cpp sweep.cpp compare.cpp slurm.cpp run_engine.cpp
+                            calibrate_executor.cpp)
 add_library(stalklab::runner ALIAS stalklab_runner)
 target_link_libraries(stalklab_runner PUBLIC stalklab::lab PRIVATE stalklab::config stalklab::options tomlplusplus::tomlplusplus
                       nlohmann_json::nlohmann_json)

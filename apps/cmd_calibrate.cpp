@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <optional>
 #include <sstream>
 
@@ -29,125 +30,6 @@ namespace fs = std::filesystem;
 namespace {
 
 std::string num(double v) { return format_number(v); }
-
-// Arguments of one protocol run for a request (without --out).
-std::vector<std::string> run_args(const lab::RunRequest& q, const dem::StalkSpec& stalk, const RunProtocolSettings& ps) {
-  std::vector<std::string> a;
-  const bool tensile = q.test == lab::CalibTest::kTensile || q.test == lab::CalibTest::kPoisson;  // one run, two reads
-  a.push_back(q.test == lab::CalibTest::kBending ? "bend" : tensile ? "tensile" : "shear");
-  a.insert(a.end(), {"--threads", "1", "--diameter-mm", num(stalk.diameter * 1e3)});
-  // The tensile test pulls the paper's 20 mm segment (its own default length), not the whole stalk.
-  if (!tensile) a.insert(a.end(), {"--length-mm", num(stalk.length * 1e3)});
-  a.insert(a.end(), {"--particle-radius-mm", num(stalk.particle_radius * 1e3), "--packing",
-                     stalk.packing == dem::Packing::kFcc ? "fcc" : "random", "--seed", std::to_string(q.seed),
-                     "--kn", num(q.bond.normal_stiffness), "--kt", num(q.bond.shear_stiffness), "--sigma-max",
-                     num(q.bond.tensile_strength), "--tau-max", num(q.bond.shear_strength), "--bond-radius-mm",
-                     num(q.bond.radius * 1e3), "--torque-feedback", q.torque_feedback ? "on" : "off"});
-  const double speed = q.test == lab::CalibTest::kBending ? ps.probe_speed : tensile ? ps.tensile_speed : ps.blade_speed;
-  a.insert(a.end(), {"--speed-mm-per-s", num(speed * 1e3)});
-  if (stalk.has_rind_bonds())  // explicit, so that the run's cache key covers them
-    a.insert(a.end(), {"--rind-thickness-mm", num(stalk.rind_thickness * 1e3), "--rind-stiffness-factor",
-                       num(stalk.rind_stiffness_factor), "--rind-strength-factor", num(stalk.rind_strength_factor)});
-  if (stalk.has_axial_bonds())
-    a.insert(a.end(), {"--axial-bond-angle-deg", num(units::degrees(stalk.axial_bond_angle)),
-                       "--axial-stiffness-factor", num(stalk.axial_normal_stiffness_factor), "--axial-strength-factor",
-                       num(stalk.axial_tensile_strength_factor)});
-  if (q.test == lab::CalibTest::kShear && q.fine_radius > 0.0) {  // the zone stage's radius (or the verification's)
-    const bool own = stalk.has_fine_zone();
-    a.insert(a.end(), {"--fine-radius-mm", num(q.fine_radius * 1e3), "--fine-width-mm",
-                       num((own ? stalk.fine_width : ps.zone_width) * 1e3), "--fine-transition-mm",
-                       num((own ? stalk.fine_transition : ps.zone_transition) * 1e3), "--fine-centre-mm",
-                       num(own && stalk.fine_centre >= 0.0 ? stalk.fine_centre * 1e3 : -1.0), "--fine-mass-scaling",
-                       num(own ? stalk.fine_mass_scaling : ps.zone_mass_scaling)});
-  } else if (stalk.has_fine_zone() && (!stalk.fine_zone_cutting_only || q.test == lab::CalibTest::kShear)) {
-    a.insert(a.end(), {"--fine-radius-mm", num(stalk.fine_radius * 1e3), "--fine-width-mm", num(stalk.fine_width * 1e3),
-                       "--fine-transition-mm", num(stalk.fine_transition * 1e3),
-                       "--fine-centre-mm", num(stalk.fine_centre < 0.0 ? -1.0 : stalk.fine_centre * 1e3)});
-  }
-  if (stalk.taper != 0.0) a.insert(a.end(), {"--taper", num(stalk.taper)});
-  if (stalk.ovality != 0.0) a.insert(a.end(), {"--ovality", num(stalk.ovality)});
-  if (stalk.has_strength_scatter())
-    a.insert(a.end(), {"--weibull-modulus", num(stalk.strength_weibull_modulus), "--weibull-seed",
-                       std::to_string(stalk.strength_weibull_seed)});
-  if (!ps.stalk_file.empty()) a.insert(a.end(), {"--stalk", ps.stalk_file});
-  return a;
-}
-
-}  // namespace
-
-lab::Executor make_process_executor(const fs::path& runs_dir, const dem::StalkSpec& stalk, const RunProtocolSettings& ps,
-                                    std::shared_ptr<RunExecutor> engine) {
-  RunProtocolSettings half = ps;
-  half.probe_speed *= 0.5;
-  return [=](const std::vector<lab::RunRequest>& req) {
-    std::vector<PoolJob> pj;
-    std::vector<const lab::RunRequest*> pq;             // the request of each job
-    std::vector<std::size_t> slow_job(req.size(), 0);  // index of a request's half-speed job; 0: none
-    auto add = [&](const lab::RunRequest& q, const RunProtocolSettings& settings) {
-      pq.push_back(&q);
-      pj.emplace_back();
-      pj.back().args = run_args(q, stalk, settings);
-    };
-    for (const lab::RunRequest& q : req) add(q, ps);
-    for (std::size_t k = 0; k < req.size() && ps.bending_zero_speed; ++k)
-      if (req[k].test == lab::CalibTest::kBending) {
-        slow_job[k] = pj.size();
-        add(req[k], half);
-      }
-    for (std::size_t n = 0; n < pj.size(); ++n) {
-      const lab::RunRequest& q = *pq[n];
-      PoolJob& j = pj[n];
-      const std::string key = job_key(j.args);
-      j.folder = runs_dir / (j.args[0] + "_s" + std::to_string(q.seed) + "_" + key.substr(0, 12));
-      j.args.insert(j.args.begin() + 1, {"--out", j.folder.string()});
-      j.done_file = j.folder / "summary.json";
-      char label[160];
-      std::snprintf(label, sizeof label, "%-5s seed %-4llu kn %.3g kt %.3g R_B %.3g mm sigma %.3g tau %.3g", j.args[0].c_str(),
-                    static_cast<unsigned long long>(q.seed), q.bond.normal_stiffness, q.bond.shear_stiffness,
-                    q.bond.radius * 1e3, q.bond.tensile_strength, q.bond.shear_strength);
-      j.label = label;
-      if (q.fine_radius > 0.0 && q.test == lab::CalibTest::kShear) j.label += " zone " + num(q.fine_radius * 1e3) + " mm";
-      if (n >= req.size()) j.label += " (half speed)";
-    }
-    const std::vector<PoolOutcome> out = engine->run(pj);
-    auto read = [&](std::size_t n, lab::RunResponse& r) {  // job n's response
-      if (!out[n].ok) {
-        r.error = out[n].error;
-        return;
-      }
-      try {
-        std::ifstream in(pj[n].done_file);
-        r.summary = nlohmann::json::parse(in);
-        refuse_invalid_run(r.summary, RunAcceptance{ps.accept_non_quasi_static});
-        r.value = r.summary.at(lab::response_key(pq[n]->test)).get<double>();
-        r.ok = std::isfinite(r.value);
-        if (!r.ok) r.error = "non-finite response in " + pj[n].done_file.string();
-      } catch (const std::exception& e) {
-        r.error = pj[n].done_file.string() + ": " + e.what();
-      }
-    };
-    std::vector<lab::RunResponse> res(req.size());
-    for (std::size_t i = 0; i < req.size(); ++i) {
-      lab::RunResponse& r = res[i];
-      read(i, r);
-      if (!r.ok || slow_job[i] == 0) continue;
-      lab::RunResponse slow;
-      read(slow_job[i], slow);
-      if (!slow.ok) {
-        r.ok = false;
-        r.error = "half-speed run: " + slow.error;
-        continue;
-      }
-      r.summary["half_speed_sigma_c_Pa"] = slow.value;
-      r.summary["half_speed_run"] = pj[slow_job[i]].folder.string();
-      r.value = lab::linear_zero_speed_limit(r.value, slow.value);
-      r.summary["sigma_c_linear_zero_speed_Pa"] = r.value;
-    }
-    return res;
-  };
-}
-
-namespace {
 
 using lab::CalibTest;
 
@@ -544,7 +426,7 @@ void rate_check_markdown(std::ostream& md, const std::vector<lab::RateCheck>& ch
 
 // The report's section of one setting.
 std::string setting_markdown(const lab::SettingCalibration& s, const lab::CalibrationPlan& plan,
-                             const RunProtocolSettings& ps,
+                             const RunProtocolSettings& ps, const dem::StalkSpec& stalk,
                              const std::string& tag, const std::vector<std::string>& plot_notes) {
   std::ostringstream md;
   md << "## Bond torque feedback " << (s.torque_feedback ? "on" : "off") << "\n\nStart: " << bond_line(s.start)
@@ -552,12 +434,17 @@ std::string setting_markdown(const lab::SettingCalibration& s, const lab::Calibr
   for (const std::optional<lab::ScaleStageResult>* st :
        {&s.poisson_stage, &s.elasticity_stage, &s.strength_stage, &s.zone_stage})
     if (*st) scale_markdown(md, **st);
-  if (s.zone_stage)
-    md << "The zone is a cutting zone: the shear runs build it (width " << format_number(ps.zone_width * 1e3)
-       << " mm, graded over " << format_number(ps.zone_transition * 1e3) << " mm on each side, mass scaling "
-       << format_number(ps.zone_mass_scaling) << "); bending and tensile runs stay on the coarse body, since "
-          "neither the bending strength nor the modulus depends on the particle size "
-          "(docs/calibration/bond_ratio_study.md).\n\n";
+  if (s.zone_stage) {
+    const bool own = stalk.has_fine_zone();  // the start stalk's zone keeps its width, grading and scaling
+    md << "The shear runs build the zone (width " << format_number((own ? stalk.fine_width : ps.zone_width) * 1e3)
+       << " mm, graded over " << format_number((own ? stalk.fine_transition : ps.zone_transition) * 1e3)
+       << " mm on each side, mass scaling " << format_number(own ? stalk.fine_mass_scaling : ps.zone_mass_scaling)
+       << (own ? ", the start stalk's" : "") << "); "
+       << (own && !stalk.fine_zone_cutting_only
+               ? "the start stalk's zone serves every protocol, so the bending and tensile runs build it too.\n\n"
+               : "bending and tensile runs stay on the coarse body, since neither the bending strength nor the "
+                 "modulus depends on the particle size (docs/calibration/bond_ratio_study.md).\n\n");
+  }
   else if (plan.sequential && plan.shear)
     md << "### Shear\n\nVerified, not fitted (no zone stage: --zone-radius-mm 0): the parameter the blade force "
           "calibrates is the fine zone's particle radius, which this plan keeps as the stalk file gives it.\n\n";
@@ -629,7 +516,7 @@ SettingReport calibrate_and_report(const CalibrateOptions& opt, bool feedback, c
   SettingProgress progress(tag, dir);
   SettingReport r;
   r.result = lab::calibrate_setting(plan, stalk.bond, feedback, run, slow, &progress);
-  r.markdown = setting_markdown(r.result, plan, ps, tag, progress.plot_notes());
+  r.markdown = setting_markdown(r.result, plan, ps, stalk, tag, progress.plot_notes());
   return r;
 }
 
@@ -731,7 +618,8 @@ int run_calibrate_command(const CalibrateOptions& opt) {
           result.spec.fine_centre = -1.0;
           result.spec.fine_mass_scaling = ps.zone_mass_scaling;
         }
-        result.spec.fine_zone_cutting_only = true;
+        // A cutting zone, unless the start stalk's own zone served every protocol (its bending runs built it).
+        result.spec.fine_zone_cutting_only = !own || start.spec.fine_zone_cutting_only;
       }
       if (const auto& v = r.result.shear_verification; v && v->values.size() >= 2 && v->mean > 0.0)
         shear_sd_relative = v->sd / v->mean;

@@ -294,27 +294,33 @@ SettingCalibration calibrate_setting(const CalibrationPlan& plan, const dem::Bon
   const std::vector<std::uint64_t> vseeds = plan.verification_seeds();
   R.passed = true;
   const std::vector<std::uint64_t> tseeds = plan.tensile_verification_seeds();
-  // One batch for every test, so that the executor keeps its workers busy; the Poisson reading is the tensile
-  // runs' other response (the same runs, which the executor's cache serves twice).
+  // One batch for every test, so that the executor keeps its workers busy across tests. The Poisson reading is
+  // the tensile runs' other response: the same runs, asked for after the batch (the executor's cache serves them;
+  // in the batch they would be two jobs of one run folder).
   std::vector<std::vector<RunRequest>> parts;
-  std::vector<RunRequest> all;
+  std::vector<RunRequest> batch;
   for (CalibTest t : tests) {
     const bool tensile = t == CalibTest::kTensile || t == CalibTest::kPoisson;
     parts.push_back(verification_requests(t, bond, torque_feedback, tensile ? tseeds : vseeds,
                                           t == CalibTest::kShear ? R.fine_radius : 0.0));
     obs.verification_started(t, tensile ? tseeds : vseeds);
-    all.insert(all.end(), parts.back().begin(), parts.back().end());
+    if (t != CalibTest::kPoisson) batch.insert(batch.end(), parts.back().begin(), parts.back().end());
   }
-  const std::vector<RunResponse> responses = run(all);
-  if (responses.size() != all.size())
+  const std::vector<RunResponse> responses = run(batch);
+  if (responses.size() != batch.size())
     throw CalibrationError("verification: the executor returned " + std::to_string(responses.size()) +
-                           " responses for " + std::to_string(all.size()) + " runs");
+                           " responses for " + std::to_string(batch.size()) + " runs");
   std::size_t at = 0;
   for (std::size_t k = 0; k < tests.size(); ++k) {
     const CalibTest t = tests[k];
-    const std::vector<RunResponse> part(responses.begin() + static_cast<std::ptrdiff_t>(at),
-                                        responses.begin() + static_cast<std::ptrdiff_t>(at + parts[k].size()));
-    at += parts[k].size();
+    std::vector<RunResponse> part;
+    if (t == CalibTest::kPoisson) {
+      part = run(parts[k]);
+    } else {
+      part.assign(responses.begin() + static_cast<std::ptrdiff_t>(at),
+                  responses.begin() + static_cast<std::ptrdiff_t>(at + parts[k].size()));
+      at += parts[k].size();
+    }
     const VerificationResult v = verification_of(parts[k], part, paper_target(t), tolerance_of(t));
     obs.verification_finished(v);
     R.passed = R.passed && v.passed;

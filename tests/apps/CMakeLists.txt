@@ -1,5 +1,5 @@
 stalklab_add_test(test_process_pool SOURCES test_process_pool.cpp test_sweep.cpp test_compare.cpp test_output.cpp
-                  test_slurm_script.cpp test_run_engine.cpp LIBS stalklab::runner)
+                  test_slurm_script.cpp test_run_engine.cpp test_calibrate_executor.cpp LIBS stalklab::runner)
 stalklab_add_test(test_cli SOURCES test_cli.cpp LIBS stalklab::cli)
 
 # Tests that run the stalklab program as a child process (tests/apps/test_process.h): STALKLAB_EXE is its path.
