@@ -34,6 +34,10 @@ struct RunProtocolSettings {
   double zone_mass_scaling = 1.0;                     // dem::StalkSpec::fine_mass_scaling
 };
 
+// The stalk whose fine zone the calibration's shear runs build at `radius` [m]: the stalk's own zone settings
+// (width, grading, centre, mass scaling) when it has a zone, else the settings' zone at mid-length.
+dem::StalkSpec calibration_zone_stalk(const dem::StalkSpec& stalk, const RunProtocolSettings& settings, double radius);
+
 // Runs each batch of requests as `stalklab bend|shear|tensile --out RUNS/<test>_s<seed>_<key> --threads 1 ...` through
 // `engine` (apps/run_engine.h: -j processes here, or one Slurm job array per batch); finished runs (their
 // summary.json exists) are reused, and runs with a checkpoint continue from it.

@@ -40,17 +40,17 @@ std::vector<std::string> run_args(const lab::RunRequest& q, const dem::StalkSpec
     a.insert(a.end(), {"--axial-bond-angle-deg", num(units::degrees(stalk.axial_bond_angle)),
                        "--axial-stiffness-factor", num(stalk.axial_normal_stiffness_factor), "--axial-strength-factor",
                        num(stalk.axial_tensile_strength_factor)});
+  auto zone_args = [&](const dem::StalkSpec& z) {
+    a.insert(a.end(), {"--fine-radius-mm", num(z.fine_radius * 1e3), "--fine-width-mm", num(z.fine_width * 1e3),
+                       "--fine-transition-mm", num(z.fine_transition * 1e3),
+                       "--fine-centre-mm", num(z.fine_centre < 0.0 ? -1.0 : z.fine_centre * 1e3)});
+  };
   if (q.test == lab::CalibTest::kShear && q.fine_radius > 0.0) {  // the zone stage's radius (or the verification's)
-    const bool own = stalk.has_fine_zone();
-    a.insert(a.end(), {"--fine-radius-mm", num(q.fine_radius * 1e3), "--fine-width-mm",
-                       num((own ? stalk.fine_width : ps.zone_width) * 1e3), "--fine-transition-mm",
-                       num((own ? stalk.fine_transition : ps.zone_transition) * 1e3), "--fine-centre-mm",
-                       num(own && stalk.fine_centre >= 0.0 ? stalk.fine_centre * 1e3 : -1.0), "--fine-mass-scaling",
-                       num(own ? stalk.fine_mass_scaling : ps.zone_mass_scaling)});
+    const dem::StalkSpec z = calibration_zone_stalk(stalk, ps, q.fine_radius);
+    zone_args(z);
+    a.insert(a.end(), {"--fine-mass-scaling", num(z.fine_mass_scaling)});
   } else if (stalk.has_fine_zone() && (!stalk.fine_zone_cutting_only || q.test == lab::CalibTest::kShear)) {
-    a.insert(a.end(), {"--fine-radius-mm", num(stalk.fine_radius * 1e3), "--fine-width-mm", num(stalk.fine_width * 1e3),
-                       "--fine-transition-mm", num(stalk.fine_transition * 1e3),
-                       "--fine-centre-mm", num(stalk.fine_centre < 0.0 ? -1.0 : stalk.fine_centre * 1e3)});
+    zone_args(stalk);  // (its mass scaling comes with the stalk file)
   }
   if (stalk.taper != 0.0) a.insert(a.end(), {"--taper", num(stalk.taper)});
   if (stalk.ovality != 0.0) a.insert(a.end(), {"--ovality", num(stalk.ovality)});
@@ -62,6 +62,18 @@ std::vector<std::string> run_args(const lab::RunRequest& q, const dem::StalkSpec
 }
 
 }  // namespace
+
+dem::StalkSpec calibration_zone_stalk(const dem::StalkSpec& stalk, const RunProtocolSettings& ps, double radius) {
+  dem::StalkSpec z = stalk;
+  if (!stalk.has_fine_zone()) {
+    z.fine_width = ps.zone_width;
+    z.fine_transition = ps.zone_transition;
+    z.fine_centre = -1.0;
+    z.fine_mass_scaling = ps.zone_mass_scaling;
+  }
+  z.fine_radius = radius;
+  return z;
+}
 
 lab::Executor make_process_executor(const fs::path& runs_dir, const dem::StalkSpec& stalk, const RunProtocolSettings& ps,
                                     std::shared_ptr<RunExecutor> engine) {

@@ -436,10 +436,10 @@ std::string setting_markdown(const lab::SettingCalibration& s, const lab::Calibr
     if (*st) scale_markdown(md, **st);
   if (s.zone_stage) {
     const bool own = stalk.has_fine_zone();  // the start stalk's zone keeps its width, grading and scaling
-    md << "The shear runs build the zone (width " << format_number((own ? stalk.fine_width : ps.zone_width) * 1e3)
-       << " mm, graded over " << format_number((own ? stalk.fine_transition : ps.zone_transition) * 1e3)
-       << " mm on each side, mass scaling " << format_number(own ? stalk.fine_mass_scaling : ps.zone_mass_scaling)
-       << (own ? ", the start stalk's" : "") << "); "
+    const dem::StalkSpec z = calibration_zone_stalk(stalk, ps, s.fine_radius);
+    md << "The shear runs build the zone (width " << format_number(z.fine_width * 1e3) << " mm, graded over "
+       << format_number(z.fine_transition * 1e3) << " mm on each side, mass scaling "
+       << format_number(z.fine_mass_scaling) << (own ? ", the start stalk's" : "") << "); "
        << (own && !stalk.fine_zone_cutting_only
                ? "the start stalk's zone serves every protocol, so the bending and tensile runs build it too.\n\n"
                : "bending and tensile runs stay on the coarse body, since neither the bending strength nor the "
@@ -611,13 +611,12 @@ int run_calibrate_command(const CalibrateOptions& opt) {
       result.spec.bond = r.result.bond;
       if (r.result.zone_stage) {  // the calibrated cutting zone (the shear runs' zone, at the fitted radius)
         const bool own = start.spec.has_fine_zone();
-        result.spec.fine_radius = r.result.fine_radius;
-        if (!own) {
-          result.spec.fine_width = ps.zone_width;
-          result.spec.fine_transition = ps.zone_transition;
-          result.spec.fine_centre = -1.0;
-          result.spec.fine_mass_scaling = ps.zone_mass_scaling;
-        }
+        const dem::StalkSpec z = calibration_zone_stalk(start.spec, ps, r.result.fine_radius);
+        result.spec.fine_radius = z.fine_radius;
+        result.spec.fine_width = z.fine_width;
+        result.spec.fine_transition = z.fine_transition;
+        result.spec.fine_centre = z.fine_centre;
+        result.spec.fine_mass_scaling = z.fine_mass_scaling;
         // A cutting zone, unless the start stalk's own zone served every protocol (its bending runs built it).
         result.spec.fine_zone_cutting_only = !own || start.spec.fine_zone_cutting_only;
       }

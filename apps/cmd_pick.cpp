@@ -87,11 +87,6 @@ int run_pick_command(const PickOptions& opt) {
               spec.bond_torque_feedback ? "on" : "off");
   if (const std::string ext = lab::describe_model_extensions(st); !ext.empty())
     std::printf("model extensions: %s\n", ext.c_str());
-  if (st.has_fine_zone()) {  // where run_picking will put it (lab/cutting_zone.h)
-    lab::ZonePlacement zone;
-    lab::with_cutting_zone_placed(spec, zone);
-    std::printf("fine zone: %.3f mm particles; %s\n", st.fine_radius * 1e3, zone.note.c_str());
-  }
   std::fflush(stdout);
   if (opt.quick)
     std::printf("QUICK preview: stalk particles of %.2f mm (bond radius and stiffness scaled, lab::coarsened_stalk), "
@@ -137,6 +132,8 @@ int run_pick_command(const PickOptions& opt) {
 
   std::printf("stalk built: %s; %d particles held at the vine end, %d bonded to the fruit\n",
               r.stalk.describe().c_str(), r.vine_fixed, r.attached);
+  if (st.has_fine_zone())  // where run_picking put it (lab/cutting_zone.h)
+    std::printf("fine zone: %.3f mm particles; %s\n", st.fine_radius * 1e3, r.zone.note.c_str());
   std::printf("time step %.3e s, %lld steps on %d threads in %s (%.3g ms simulated)\n", r.dt,
               static_cast<long long>(r.steps), r.threads, format_duration(r.wall_s).c_str(), r.end_time * 1e3);
   if (r.severed)

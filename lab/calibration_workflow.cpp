@@ -185,8 +185,12 @@ SettingCalibration calibrate_setting(const CalibrationPlan& plan, const dem::Bon
   R.start = start;
   dem::BondParams bond = start;
 
+  // `zone`: the stage scales this fine-zone radius [m] instead of `fields`, within [lower, upper] times it.
+  struct ZoneKnob {
+    double radius = 0.0, lower = 0.0, upper = 0.0;
+  };
   auto scale_stage = [&](std::string name, CalibTest test, std::vector<BondField> fields, std::uint64_t first_seed,
-                         int seeds, double exponent = 1.0) {
+                         int seeds, double exponent = 1.0, ZoneKnob zone = {}) {
     ScaleStageSpec spec;
     spec.exponent = exponent;
     spec.name = std::move(name);
@@ -198,6 +202,11 @@ SettingCalibration calibrate_setting(const CalibrationPlan& plan, const dem::Bon
     spec.target = paper_target(test);
     spec.tolerance = tolerance_of(test);
     spec.max_evaluations = plan.scale_evaluations;
+    if (zone.radius > 0.0) {
+      spec.fine_radius = zone.radius;
+      spec.lower = zone.lower;
+      spec.upper = zone.upper;
+    }
     obs.scale_started(spec);
     ScaleStageResult r = run_scale_stage(spec, run);
     obs.scale_finished(r);
@@ -219,22 +228,9 @@ SettingCalibration calibrate_setting(const CalibrationPlan& plan, const dem::Bon
   // The fine zone's radius to the blade force, the strengths just set (F_max ~ r^0.64: kBladeForceRadiusExponent).
   // The bounds keep the zone finer than the coarse body and no finer than a quarter of the start.
   if (plan.zone_radius > 0.0 && !plan.verify_only) {
-    ScaleStageSpec spec;
-    spec.name = "zone";
-    spec.test = CalibTest::kShear;
-    spec.start = bond;
-    spec.fine_radius = plan.zone_radius;
-    spec.seeds = consecutive_seeds(kZoneFirstSeed, plan.strength_seeds);
-    spec.torque_feedback = torque_feedback;
-    spec.target = paper_target(CalibTest::kShear);
-    spec.tolerance = tolerance_of(CalibTest::kShear);
-    spec.exponent = kBladeForceRadiusExponent;
-    spec.max_evaluations = plan.scale_evaluations;
-    spec.lower = 0.25;
-    spec.upper = 0.95 * plan.zone_radius_limit / plan.zone_radius;
-    obs.scale_started(spec);
-    R.zone_stage = run_scale_stage(spec, run);
-    obs.scale_finished(*R.zone_stage);
+    R.zone_stage = scale_stage("zone", CalibTest::kShear, {}, kZoneFirstSeed, plan.strength_seeds,
+                               kBladeForceRadiusExponent,
+                               {plan.zone_radius, 0.25, 0.95 * plan.zone_radius_limit / plan.zone_radius});
     R.fine_radius = R.zone_stage->fine_radius;
   } else if (plan.zone_radius > 0.0) {
     R.fine_radius = plan.zone_radius;  // --verify-only: the zone as given
